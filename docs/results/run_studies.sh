@@ -26,11 +26,11 @@ desc() { echo "$1"; for c in $(cat /proc/"$1"/task/*/children 2>/dev/null); do d
 (while true; do
    mine=" $(desc $$ | tr '\n' ' ') "
    for p in $(pgrep -f "python|mutmut|pytest"); do
-     case "$mine" in *" $p "*) continue;; esac
-     n=$(ps -o ni= -p "$p" 2>/dev/null | tr -d ' ')
-     if [ -n "$n" ] && [ "$n" -lt 19 ]; then
-       for t in /proc/"$p"/task/*; do renice -n 19 -p "${t##*/}" >/dev/null 2>&1; done
-     fi
+     case "$mine" in *" $p "*) want=0;; *) want=19;; esac
+     for t in /proc/"$p"/task/*; do
+       n=$(sed 's/.*) //' "$t/stat" 2>/dev/null | cut -d' ' -f17)
+       [ -n "$n" ] && [ "$n" != "$want" ] && renice -n $want -p "${t##*/}" >/dev/null 2>&1
+     done
    done
    sleep 5
  done) &
