@@ -16,7 +16,8 @@ and their thresholds (docs/conventions.md, "Instability"):
 
 The two energy thresholds come from the stability map (docs/stability.md): over
 every complete, sane run of the map, the tradeoff study and the quick campaign,
-the fastest particle reached 4.4 m/s (limit 10.3 m/s in the paper's box) and the
+the fastest particle reached 4.4 m/s (limit then 10.3 m/s in the paper's box, now 12.6
+m/s with the pinch term of :func:`speed_limit`) and the
 bed's kinetic energy 2.34 x 1/2 M v_floor^2 (at the start-up launch), while the
 runs the map found unstable but the old limits (10 x) let through reached
 4.5-11.9 x.
@@ -50,11 +51,28 @@ def energy_scale(scene: Scene, total_mass: float) -> float:
     return 0.5 * total_mass * v2
 
 
+def pinch_speed(scene: Scene) -> float:
+    """Speed scale of a small disc pinched under the intruder [m/s]:
+    v_floor sqrt(M_large / m_small), the speed a small disc takes if it is given the
+    kinetic energy of the intruder moving at the floor's peak speed (0 without an
+    intruder). A small disc caught between the floor and a heavy intruder that lands on
+    it is squeezed out sideways; in the density study's runs (docs/results/density/,
+    k = 6, Gamma = 24.4) the fastest sampled disc of a complete run grew from 3-5 m/s at
+    rho_large <= 1500 kg/m^3 to 6-10 m/s at 5000-7500 (0.5-0.9 of this scale there),
+    and the bed's kinetic energy jumped to 68.6 J in one such pinch, 1/2 M_large
+    (2 v_floor)^2 = 68.9 J: energy the intruder brought, not energy the integrator made."""
+    if scene.particles.n_large == 0:
+        return 0.0
+    return scene.floor_peak_speed * math.sqrt(scene.mass_large / scene.mass_small)
+
+
 def speed_limit(scene: Scene) -> float:
-    """Largest particle speed accepted [m/s]: ``SPEED_LIMIT_FACTOR`` times the larger
-    of the floor's peak speed and the free-fall speed from the lid, sqrt(2 g H)."""
+    """Largest particle speed accepted [m/s]: ``SPEED_LIMIT_FACTOR`` times the largest
+    of the floor's peak speed, the free-fall speed from the lid, sqrt(2 g H), and
+    :func:`pinch_speed`. In the paper's box the last is the largest (4.2 m/s against
+    3.4 m/s free fall): 12.6 m/s; 39.8 m/s for a k = 6 intruder of 7500 kg/m^3."""
     free_fall = math.sqrt(2 * GRAVITY * scene.geometry.height)
-    return SPEED_LIMIT_FACTOR * max(scene.floor_peak_speed, free_fall)
+    return SPEED_LIMIT_FACTOR * max(scene.floor_peak_speed, free_fall, pinch_speed(scene))
 
 
 def overlaps(radius: np.ndarray, c_i: np.ndarray, c_j: np.ndarray, c_b: np.ndarray) -> np.ndarray:
