@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from vibroseg.constants import GRAVITY, SAMPLES_FILE, TRAJECTORY_COLUMNS, WALL_FLOOR
+from vibroseg.engine.stability import limits
 from vibroseg.errors import RunIncompleteError, UnstableRunError
 from vibroseg.run import run_scene
 from vibroseg.rundir import RunDir
@@ -39,6 +40,9 @@ def test_tiny_run_directory(tiny_run):
     assert tuple(traj.columns) == TRAJECTORY_COLUMNS
     s = tiny_run.samples
     n_samples = meta["schedule"]["n_samples"]
+    # the instability thresholds it ran under, and a sane run keeps to them
+    assert meta["stability_limits"] == limits(Scene.preset("tiny"))
+    assert np.sqrt((s["v"] ** 2).sum(axis=2)).max() < meta["stability_limits"]["speed_limit"]
     assert s["x"].shape == (n_samples, 41, 2) and s["t"].size == len(traj) == n_samples
     assert s["c_ptr"][-1] == s["c_i"].size == s["c_f"].shape[0]
     # at least one sample per vibration cycle (trajectory requirement)

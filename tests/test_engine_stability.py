@@ -16,6 +16,7 @@ from vibroseg.engine.stability import (
     check_sample,
     check_thermo,
     energy_scale,
+    limits,
     pinch_speed,
     speed_limit,
 )
@@ -127,3 +128,17 @@ def test_a_pinched_disc_is_a_runaway_only_under_a_light_intruder():
             floor_y=0.0,
             **_bed_with_one_fast_disc(heavy, 1.01 * speed_limit(heavy)),
         )
+
+
+def test_the_limits_are_what_the_checks_apply():
+    # meta.json records them (vibroseg.run): each must be the value the checks use
+    scene = Scene.preset("paper").with_overrides({"particles.density_large": 7500.0})
+    lim = limits(scene)
+    p = scene.particles
+    total = p.n_small * scene.mass_small + scene.mass_large
+    assert lim["speed_limit"] == speed_limit(scene)
+    assert lim["pinch_speed"] == pinch_speed(scene)
+    assert lim["energy_limit"] == pytest.approx(
+        ENERGY_LIMIT_FACTOR * 0.5 * total * scene.floor_peak_speed**2, rel=1e-12
+    )
+    assert lim["max_overlap"] == scene.numerics.max_overlap

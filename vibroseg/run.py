@@ -37,6 +37,7 @@ from vibroseg.constants import (
 from vibroseg.engine import EngineResult, get_engine
 from vibroseg.engine.datafile import write_data_file
 from vibroseg.engine.restart import clear_checkpoints, last_checkpoint
+from vibroseg.engine.stability import limits as stability_limits
 from vibroseg.errors import ConfigError, EngineError, UnstableRunError
 from vibroseg.initial import make_initial_state
 from vibroseg.rundir import (
@@ -175,6 +176,7 @@ def run_scene(
         "scene_hash": scene.scene_hash(),
         "scene": scene.to_dict(),
         "derived": scene.derived(),
+        "stability_limits": stability_limits(scene),
         "conventions": CONVENTIONS,
         "seed": scene.numerics.seed,
         "engine": info,

@@ -75,6 +75,18 @@ def speed_limit(scene: Scene) -> float:
     return SPEED_LIMIT_FACTOR * max(scene.floor_peak_speed, free_fall, pinch_speed(scene))
 
 
+def limits(scene: Scene) -> dict[str, float]:
+    """The thresholds the checks apply to this scene, for the run's metadata."""
+    p = scene.particles
+    total_mass = p.n_small * scene.mass_small + p.n_large * scene.mass_large
+    return {
+        "speed_limit": speed_limit(scene),
+        "pinch_speed": pinch_speed(scene),
+        "energy_limit": ENERGY_LIMIT_FACTOR * energy_scale(scene, total_mass),
+        "max_overlap": scene.numerics.max_overlap,
+    }
+
+
 def overlaps(radius: np.ndarray, c_i: np.ndarray, c_j: np.ndarray, c_b: np.ndarray) -> np.ndarray:
     """Overlap of each contact as a fraction of the smaller diameter involved:
     (r_i + r_j - |b|) / (2 min(r_i, r_j)) for pairs, (r_i - |b|) / (2 r_i) for walls."""
