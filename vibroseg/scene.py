@@ -25,6 +25,7 @@ from vibroseg.scene_io import (
     in_unit_interval,
     load_toml,
     non_negative,
+    one_of,
     parse_assignment,
     positive,
 )
@@ -42,6 +43,7 @@ __all__ = [
 ]
 
 MASS_MODELS = ("disc", "sphere")
+INTRUDER_STARTS = ("floor", "top")
 STIFFNESS_RULES = ("series", "direct")
 
 _FROZEN = {"frozen": True, "slots": True, "kw_only": True}
@@ -67,7 +69,10 @@ class Particles:
 
     ``n_large = 0`` gives the same bed without the intruder (the reference bed of
     the analysis' reference run). ``mass_model`` is ``"disc"`` (rho*pi*r^2 per metre
-    of depth, the default) or ``"sphere"`` (rho*4/3*pi*r^3).
+    of depth, the default) or ``"sphere"`` (rho*4/3*pi*r^3). ``intruder_start`` is
+    ``"floor"`` (the default: the intruder on the floor, the small discs above it) or
+    ``"top"`` (the small discs from the floor up, the intruder above them: for the
+    sinking question of the density study; :mod:`vibroseg.initial`).
     """
 
     size_ratio: float = 6.0
@@ -77,6 +82,7 @@ class Particles:
     density_small: float = 2500.0
     density_large: float = 750.0
     mass_model: str = "disc"
+    intruder_start: str = "floor"
 
     def __post_init__(self) -> None:
         k = self.size_ratio
@@ -89,11 +95,8 @@ class Particles:
         positive("particles.d_small", self.d_small)
         positive("particles.density_small", self.density_small)
         positive("particles.density_large", self.density_large)
-        if self.mass_model not in MASS_MODELS:
-            raise ConfigError(
-                f"particles.mass_model must be one of {', '.join(MASS_MODELS)}; "
-                f"got {self.mass_model!r}"
-            )
+        one_of("particles.mass_model", self.mass_model, MASS_MODELS)
+        one_of("particles.intruder_start", self.intruder_start, INTRUDER_STARTS)
 
 
 @dataclass(**_FROZEN)
@@ -123,11 +126,7 @@ class Contact:
         positive("contact.particle_stiffness", self.particle_stiffness)
         positive("contact.wall_stiffness", self.wall_stiffness)
         positive("contact.stiffness_scale", self.stiffness_scale)
-        if self.stiffness_rule not in STIFFNESS_RULES:
-            raise ConfigError(
-                f"contact.stiffness_rule must be one of {', '.join(STIFFNESS_RULES)}; "
-                f"got {self.stiffness_rule!r}"
-            )
+        one_of("contact.stiffness_rule", self.stiffness_rule, STIFFNESS_RULES)
         in_unit_interval("contact.damping_ratio", self.damping_ratio)
         non_negative("contact.friction", self.friction)
 
@@ -367,6 +366,8 @@ class Scene:
             del out["numerics"]["stop_rule"]
         if not self.numerics.stress_average_every:  # off: likewise
             del out["numerics"]["stress_average_every"]
+        if self.particles.intruder_start == INTRUDER_STARTS[0]:  # floor: likewise
+            del out["particles"]["intruder_start"]
         return out
 
     def canonical_json(self) -> str:

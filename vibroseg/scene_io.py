@@ -47,6 +47,11 @@ def in_unit_interval(name: str, value: float) -> None:
         raise ConfigError(f"{name} must be in [0, 1); got {value!r}")
 
 
+def one_of(name: str, value: Any, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ConfigError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
+
+
 def coerce(dotted: str, value: Any, section_cls: type, key: str) -> Any:
     """Check a value's type against the field's default; ints are accepted for floats."""
     default = next(f for f in dataclasses.fields(section_cls) if f.name == key).default
