@@ -32,7 +32,7 @@ import shutil
 import subprocess
 import sys
 import time
-from datetime import datetime, timedelta
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -42,36 +42,45 @@ from vibroseg import campaigns
 from vibroseg.campaign import Campaign, load_campaign
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.maps import map_name
+from vibroseg.constants import TRAJECTORY_FILE
 from vibroseg.fitting.intervals import diff_ci, mean_ci
+from vibroseg.initial import make_initial_state
 from vibroseg.scene import Scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from study_text import LITERATURE, readme  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-#: study -> its axis (the maps are this axis against k)
-STUDIES = {"density": "particles.density_large", "gamma": "derived.gamma"}
+#: study -> its axis (the maps are this axis against k); "sink" is the density study's
+#: second question (the intruder starts on top of the bed), published on its own
+STUDIES = {
+    "density": "particles.density_large",
+    "gamma": "derived.gamma",
+    "sink": "particles.density_large",
+}
 #: summary statuses of a run that has not ended (never started, or cut off)
 UNFINISHED = ("missing", "running", "interrupted")
 #: the maps each study publishes (vibroseg map --z)
 MAPS = ("climb", "equilibrium_height", "fitted_speed", "rise_speed")
-#: issue 13, "Cost": both studies in one hour of the 2-core machine
+#: issue 13, "Cost": the studies in one hour of the 2-core machine
 BUDGET_CPU_S = 2 * 3600.0
-#: UTC hours during which the runs were reniced to 19 behind the lead's paper campaign
-#: (docs/results/run_studies.sh)
-RENICE_WINDOW = ((0, 29), (1, 10))
+BUDGET_WALL_S = 3600.0
 
 
-def _renice_overlap(t0: datetime, t1: datetime) -> float:
-    """Seconds of [t0, t1] inside RENICE_WINDOW (on any day the span touches)."""
-    total = 0.0
-    day = t0.replace(hour=0, minute=0, second=0, microsecond=0)
-    while day <= t1:
-        (h0, m0), (h1, m1) = RENICE_WINDOW
-        w0, w1 = day.replace(hour=h0, minute=m0), day.replace(hour=h1, minute=m1)
-        total += max(0.0, (min(t1, w1) - max(t0, w0)).total_seconds())
-        day += timedelta(days=1)
-    return total
+def commit_of(name: str, work: Path) -> str | None:
+    """The commit the study ran from: docs/results/run_studies.sh appends one line
+    ``CAMPAIGN COMMIT`` per sweep to WORK/COMMIT (WORK is the campaign folder's parent);
+    a file holding a single commit (an older round) names it for every campaign."""
+    for f in (work / "COMMIT", work.parent / "COMMIT"):
+        if not f.is_file():
+            continue
+        lines = [line.split() for line in f.read_text().splitlines() if line.strip()]
+        mine = [parts[1] for parts in lines if len(parts) == 2 and parts[0] == name]
+        if mine:
+            return mine[-1]
+        if len(lines) == 1 and len(lines[0]) == 1:
+            return lines[0][0]
+    return None
 
 
 def _num(df: pd.DataFrame, col: str) -> np.ndarray:
@@ -138,7 +147,6 @@ def cost(camp: Campaign, loadlog: Path | None, sweep_wall: float | None, argv: l
         "sum_run_wall_time_s": float(pd.to_numeric(metas["wall_time_s"]).sum()),
         "span_wall_time_s": (t1 - t0).total_seconds(),
         "sweep_wall_time_s": sweep_wall,
-        "reniced_19_s": _renice_overlap(t0, t1),
         "first_start": t0.isoformat(),
         "last_finish": t1.isoformat(),
         **load_over(loadlog, t0, t1),
@@ -151,8 +159,9 @@ def cost(camp: Campaign, loadlog: Path | None, sweep_wall: float | None, argv: l
         "note": (
             "cpu_time_s: the engine thread's CPU seconds summed over every finished run "
             "(complete or stopped by the stability rule); span_wall_time_s: first run's "
-            "start to last run's finish, 2 workers, other work sharing the 2 cores (load_mean, "
-            "load_max: the 1-minute load average logged over that span)"
+            "start to last run's finish, 2 workers, every other process on the machine held "
+            "at nice 19 (docs/results/run_studies.sh; load_mean, load_max: the 1-minute load "
+            "average logged over that span)"
         ),
     }
     return out
@@ -184,6 +193,7 @@ def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> lis
                 "U": mean_ci(u),
                 "U_all": u,
                 "above_rest": mean_ci((h1 - d_large / 2) / scene.particles.d_small),
+                "h_start_rest": mean_ci((h0 - d_large / 2) / scene.particles.d_small),
                 "max_overlap": _deepest(g, overlap),
             }
         )
@@ -203,7 +213,59 @@ def reading(c: dict, d_small: float) -> str:
     return word + (" (one run)" if n == 1 else "")
 
 
-def cells_table(cs: list[dict], d_small: float, axis: str) -> pd.DataFrame:
+def settled_heights(camp: Campaign, df: pd.DataFrame, axis: str) -> dict[tuple, np.ndarray]:
+    """Per (k, axis value): the intruder's height when the floor starts (the first row of
+    each complete run's trajectory.csv, t = 0, after numerics.settle_time on a still
+    floor)."""
+    out: dict[tuple, list[float]] = {}
+    for _, r in df[df["status"] == "complete"].iterrows():
+        traj = camp.path / str(r["dir"]) / TRAJECTORY_FILE
+        if traj.is_file():
+            first = pd.read_csv(traj, nrows=1)
+            out.setdefault((float(r["k"]), float(r[axis])), []).append(
+                float(first["intruder_y"].iloc[0])
+            )
+    return {key: np.asarray(v) for key, v in out.items()}
+
+
+def placed_height(scene: Scene, k: float) -> float:
+    """The intruder's height as placed (vibroseg.initial; the lattice rows do not depend
+    on the seed or the intruder's density)."""
+    return float(make_initial_state(scene.with_overrides({"particles.size_ratio": k})).y[0])
+
+
+def paper_check(ks: list[float]) -> list[dict]:
+    """The paper campaign's runs (docs/results/paper/summary.csv: Gamma = 24.4, 10 s, 16
+    snapshots per cycle, 12 seeds) at the study's k: runs that climbed and the interval of
+    the fitted U of every run, a cross-check of the study's top Gamma with four times the
+    seeds (that summary has no heights)."""
+    path = ROOT / "docs" / "results" / "paper" / "summary.csv"
+    if not path.is_file():
+        return []
+    df = pd.read_csv(path, dtype={"run_id": str, "dir": str})
+    out = []
+    for k in ks:
+        done = df[(df["k"] == k) & (df["status"] == "complete")]
+        if done.empty:
+            continue
+        u = _num(done, "U")
+        out.append({"k": k, "n": len(done), "climbed": int(climbed(done).sum()), "U": mean_ci(u)})
+    return out
+
+
+def sink_reading(c: dict, d_small: float) -> str:
+    """sank: the climb's interval lies below minus one small diameter; held: above it;
+    undecided: across it (one run: its value, marked)."""
+    mean, half, n = c["climb"]
+    if n == 0:
+        return "no complete run"
+    half = half if n >= 2 else 0.0
+    word = "sank" if mean + half < -d_small else "held" if mean - half > -d_small else "undecided"
+    return word + (" (one run)" if n == 1 else "")
+
+
+def cells_table(cs: list[dict], d_small: float, axis: str, read=None) -> pd.DataFrame:
+    read = read or reading
     rows = []
     for c in cs:
         row = {"k": c["k"], axis: c["value"], "n_runs": c["n_runs"], "n_complete": c["n"]}
@@ -213,7 +275,7 @@ def cells_table(cs: list[dict], d_small: float, axis: str) -> pd.DataFrame:
             row |= {key: mean, f"{key}_lo": mean - half, f"{key}_hi": mean + half}
             if key == "U":
                 row["n_U"] = n
-        row |= {"max_overlap": c["max_overlap"], "reading": reading(c, d_small)}
+        row |= {"max_overlap": c["max_overlap"], "reading": read(c, d_small)}
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -328,7 +390,16 @@ def publish(
     shutil.copy(campaigns.find(name), out / f"{name}.toml")
     scene = camp.scene
     cs = cells(df, axis, run_metas(camp), scene)
-    cells_table(cs, scene.particles.d_small, axis).to_csv(
+    read = sink_reading if name == "sink" else reading
+    if name == "sink":
+        settled = settled_heights(camp, df, axis)
+        d = scene.particles.d_small
+        for c in cs:
+            rest = c["k"] * d / 2
+            h = settled.get((c["k"], c["value"]), np.zeros(0))
+            c["settled_rest"] = mean_ci((h - rest) / d)
+            c["placed_rest"] = (placed_height(scene, c["k"]) - rest) / d
+    cells_table(cs, scene.particles.d_small, axis, read).to_csv(
         out / "cells.csv", index=False, float_format="%.6g"
     )
     refs, ref_scene = [], None
@@ -342,10 +413,7 @@ def publish(
         f = ROOT / "bench" / "results" / f"study_{other}.json"
         if f.is_file():
             others[other] = json.loads(f.read_text())
-    commit = next(
-        (f.read_text().strip() for f in (work / "COMMIT", work.parent / "COMMIT") if f.is_file()),
-        None,
-    )
+    commit = commit_of(name, work)
     grid, not_run = plan(name, axis, df)
     context = {
         "grid": grid,
@@ -364,11 +432,13 @@ def publish(
         "reference_scene": ref_scene,
         "cost": spent,
         "costs": others,
-        "reading": reading,
+        "reading": read,
         "literature": LITERATURE[name],
         "maps": [map_name(axis, "k", z) for z in MAPS],
         "budget": BUDGET_CPU_S,
+        "budget_wall": BUDGET_WALL_S,
         "commit": commit,
+        "paper_check": paper_check(sorted({c["k"] for c in cs})) if name == "gamma" else [],
     }
     (out / "README.md").write_text(readme(context))
     return spent

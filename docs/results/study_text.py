@@ -13,7 +13,7 @@ NOT_FOUND_SW = (
     "authors, by title words and by topic: vibrofluidized bed, intruder, buoyant force), "
     "so it is not compared here."
 )
-LITERATURE = {
+LITERATURE: dict[str, list[str]] = {
     "density": [
         "Hong, Quinn & Luding (Phys. Rev. Lett. 86, 3423, 2001; abstract at "
         f"{PUBMED_HQL}) present a theory for the crossover from the Brazil-nut effect "
@@ -33,6 +33,13 @@ LITERATURE = {
         "ratios: above one a lighter intruder sinks (reverse buoyancy), above a second it "
         "rises again, and the rise time can vary non-monotonically with the density "
         "ratio, slowest at a threshold ratio.",
+        'Trujillo & Herrmann ("A note on the upward and downward intruder segregation in '
+        'granular media", 2002; abstract at http://www.oalib.com/paper/3435201) propose, in '
+        "a hydrodynamic model of a vibrated bed, a buoyant force on the intruder from the "
+        "difference of densities between regions of the bed; the analytic segregation "
+        "velocity changes sign from upward to downward with the intruder's size and density. "
+        "A sign change of the intruder's motion along the density axis is what the floor and "
+        "top starts here look for; their model's threshold is not computed for this bed.",
         "Gutierrez et al. (cond-mat/0211116, https://tomesphere.com/paper/cond-mat/0211116) "
         "report reverse buoyancy for a large sphere in a deep vibrated bed (heavy objects "
         "rise, light ones sink) and a one-dimensional model of buoyancy and frictional "
@@ -121,7 +128,7 @@ def _setup(ctx: dict) -> list[str]:
         f"masses; f = {v.frequency:g} Hz"
         + (
             f", A = {v.amplitude * 1e3:.3g} mm (Gamma = {scene.gamma:.3g})"
-            if name == "density"
+            if name != "gamma"
             else ", A = Gamma g / (2 pi f)^2: "
             + ", ".join(
                 f"{g:g}: {a * 1e3:.2g} mm"
@@ -133,6 +140,15 @@ def _setup(ctx: dict) -> list[str]:
             f"{df['vibration.amplitude'].max() / p.d_small:.2g})"
         ),
     ]
+    lines.append(
+        "- start: the intruder "
+        + (
+            "on top of the bed, one gap above the highest row of small discs"
+            if p.intruder_start == "top"
+            else "on the floor, the small discs above it"
+        )
+        + f" (particles.intruder_start = {p.intruder_start})"
+    )
     if ctx.get("commit"):
         lines.append(f"- code: vibroseg at commit {ctx['commit']} (a frozen worktree)")
     return lines
@@ -159,23 +175,23 @@ def _cost(ctx: dict) -> list[str]:
         f"{s['sum_run_wall_time_s']:.0f} s",
     ]
     costs = ctx["costs"]
-    if len(costs) == 2 and all(c.get("cpu_time_s") is not None for c in costs.values()):
+    if all(c.get("cpu_time_s") is not None for c in costs.values()) and len(costs) > 1:
         total = sum(c["cpu_time_s"] for c in costs.values())
+        wall = sum(c["span_wall_time_s"] for c in costs.values())
+        names = ", ".join(sorted(costs))
         lines.append(
-            f"- both studies together: {total:.0f} CPU-s ({total / 60:.1f} CPU-minutes) of the "
-            f"issue's budget of {ctx['budget']:.0f} CPU-s (one hour of the 2-core machine): "
+            f"- the campaigns of issue 13's studies together ({names}; each folder's "
+            f"cost.json): {total:.0f} CPU-s ({total / 60:.1f} CPU-minutes) of the issue's "
+            f"budget of {ctx['budget']:.0f} CPU-s (one hour of the 2-core machine): "
             + ("within it" if total <= ctx["budget"] else "over it")
+            + f"; {wall:.0f} s ({wall / 60:.1f} min) of wall time, one sweep after the "
+            f"other, against {ctx['budget_wall']:.0f} s: "
+            + ("within it" if wall <= ctx["budget_wall"] else "over it")
         )
     lines.append(
-        "- the wall time is an upper bound for a quiet machine: other sessions shared the two "
-        "cores"
-        + (
-            f", and for {s['reniced_19_s']:.0f} s of the span (00:29 to 01:10 UTC) the runs "
-            "were reniced to 19 behind another campaign (docs/results/run_studies.sh)"
-            if s.get("reniced_19_s")
-            else ""
-        )
-        + "; the CPU time does not grow with the load"
+        "- the machine: while the sweep ran, every other process on it was held at nice 19 "
+        "(docs/results/run_studies.sh), so the wall time is that of the 2-core machine "
+        "given to the sweep (load average above); the CPU time does not grow with the load"
     )
     return lines
 
@@ -333,7 +349,8 @@ def _density_findings(ctx: dict) -> list[str]:
                 else "no cell's climb interval lies below zero: no intruder ends lower than "
                 "its height after the start-up."
             )
-            + " It starts on the floor, so sinking through the bed cannot be seen; what "
+            + " It starts on the floor, so sinking through the bed cannot be seen here (the "
+            "sink study, docs/results/sink/, starts it on top of the bed); what "
             "(h_end − D/2)/d shows is how far above resting on the floor it ends: "
             + "; ".join(
                 f"{c['value']:g}: {_ci(c['above_rest'], '.2g')}"
@@ -359,8 +376,9 @@ def _density_findings(ctx: dict) -> list[str]:
                 + (f"{stopped} run(s) stopped on it" if stopped else "no run stopped on it")
                 + (
                     f"; {fast} run(s) stopped on the speed rule (runaway_energy: a disc "
-                    "faster than 3 times the larger of the floor's peak speed and sqrt(2 g H), "
-                    "a limit calibrated on the paper's bed; listed above)."
+                    "faster than 3 times the largest of the floor's peak speed, sqrt(2 g H) "
+                    "and the pinch speed v_floor sqrt(M_large/m_small), docs/stability.md; "
+                    "listed above)."
                     if fast
                     else "."
                 )
@@ -374,6 +392,8 @@ def _reference_lines(ctx: dict, label: str) -> list[str]:
     refs = ctx["reference"]
     if not refs:
         return []
+    if ctx["name"] == "sink":
+        return _start_lines(ctx, label)
     ref_scene = ctx.get("reference_scene")
     what = (
         f"contact.stiffness_scale = {ref_scene.contact.stiffness_scale:g}, dt = "
@@ -472,13 +492,97 @@ def _gamma_findings(ctx: dict) -> list[str]:
         "not climb still ends some diameters above the floor (as the density study's heavy "
         "intruders do at Gamma = 24.4, docs/results/density/).",
     ]
+    checks = ctx.get("paper_check") or []
+    if checks:
+        lines += [
+            "",
+            "The top Gamma is the paper's scene; the paper campaign (docs/results/paper/: "
+            "10 s instead of 8, 16 snapshots per cycle, 12 seeds) ran it at the same k. Its "
+            "runs that climbed / complete runs, and the mean fitted U of every run [m/s]: "
+            + "; ".join(f"k = {c['k']:g}: {c['climbed']}/{c['n']}, {_ci(c['U'])}" for c in checks)
+            + ".",
+        ]
     lines += _neighbour_lines(ctx, label)
+    return lines
+
+
+def _sink_findings(ctx: dict) -> list[str]:
+    d_small = ctx["camp"].scene.particles.d_small
+    label = "rho_large"
+    lines = []
+    for k in sorted({c["k"] for c in ctx["cells"]}):
+        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+        words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
+        lines.append(
+            f"- k = {k:g}, started on top of the bed: sank (climb interval below minus one "
+            f"small diameter, -{d_small:g} m) at {label} = "
+            f"{_values([v for v, w in words.items() if w == 'sank'])}; held (interval above "
+            f"it) at {_values([v for v, w in words.items() if w == 'held'])}; undecided at "
+            f"{_values([v for v, w in words.items() if w == 'undecided'])}."
+        )
+        lines.append(
+            "  - its height, (h − D/2)/d in small diameters above resting on the floor, as "
+            f"placed ({row[0]['placed_rest']:.2g} at every density), when the floor starts "
+            "after settling on the still floor (the first row of trajectory.csv), after the "
+            "start-up transient (h_start) and at the end (h_end): "
+            + "; ".join(
+                f"{c['value']:g}: {_ci(c['settled_rest'], '.2g')} → "
+                f"{_ci(c['h_start_rest'], '.2g')} → {_ci(c['above_rest'], '.2g')}"
+                for c in row
+            )
+            + ". Sinking while the bed settles (before the floor moves) is not in the climb, "
+            "which starts at h_start."
+        )
+    lines += _neighbour_lines(ctx, label)
+    lines += _reference_lines(ctx, label)
+    return lines
+
+
+def _start_lines(ctx: dict, label: str) -> list[str]:
+    """The sink study against the density study's same cells: where each start ends."""
+    refs = ctx["reference"]
+    lines = [
+        "",
+        "### Against the floor start (the density study)",
+        "",
+        "The same cells of the density study (the intruder starts on the floor; its runs "
+        "in `reference_summary.csv`), this start (top) minus that one, Welch 95 %:",
+        "",
+        f"| k | {label} | floor start: complete / all | Δ h_end [m] | Δ climb [m] |",
+        "|---|---|---|---|---|",
+    ]
+    for r in refs:
+        lines.append(
+            f"| {r['k']:g} | {r['value']:g} | {r['ref_complete']} / {r['ref_runs']} "
+            f"| {_diff(r['h_end'])} | {_diff(r['climb'])} |"
+        )
+    same = [
+        r["value"]
+        for r in refs
+        if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) <= r["h_end"][1]
+    ]
+    apart = [
+        r["value"]
+        for r in refs
+        if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) > r["h_end"][1]
+    ]
+    lines += [
+        "",
+        f"- the two starts end at heights that do not differ significantly at {label} = "
+        f"{_values(same)}, and that do at {_values(apart)}; where they agree, the final "
+        "height within 8 s does not depend on where the intruder started (an agreement "
+        "within the interval, not a proof of equality).",
+    ]
     return lines
 
 
 def readme(ctx: dict) -> str:
     name = ctx["name"]
-    title = "intruder density" if name == "density" else "shaking strength"
+    title = {
+        "density": "intruder density",
+        "gamma": "shaking strength",
+        "sink": "sinking (the intruder started on top of the bed)",
+    }[name]
     d_small = ctx["camp"].scene.particles.d_small
     lines = [
         f"# Study: {title}",
@@ -496,7 +600,12 @@ def readme(ctx: dict) -> str:
         "",
         "## Cells",
         "",
-        "The intruder starts on the floor. h_start is its median cycle-averaged height over "
+        (
+            "The intruder starts on top of the bed. "
+            if name == "sink"
+            else "The intruder starts on the floor. "
+        )
+        + "h_start is its median cycle-averaged height over "
         "5 % of the run after the start-up transient, h_end the median over the last 20 % "
         '(docs/conventions.md, "Rise speed"); the climb is h_end − h_start. Intervals are '
         "95 % Student-t intervals of the mean over seeds "
@@ -506,16 +615,25 @@ def readme(ctx: dict) -> str:
         "standard errors, a test that rarely passes because the fitted speed scatters far "
         "more than its error); *climbed* per run: the rule found a climb of one small "
         "diameter with U > 0, significant or not (vibroseg.campaign.fit.climbed, the count "
-        f"the paper campaign's README uses). **Reading** of a cell: *climbed* when its climb interval lies "
-        f"above one small diameter ({d_small:g} m), *stayed* when it lies below, "
-        "*undecided* when it spans it.",
+        "the paper campaign's README uses). "
+        + (
+            f"**Reading** of a cell: *sank* when its climb interval lies below minus one "
+            f"small diameter (-{d_small:g} m), *held* when it lies above, *undecided* when "
+            "it spans it."
+            if name == "sink"
+            else f"**Reading** of a cell: *climbed* when its climb interval lies above one "
+            f"small diameter ({d_small:g} m), *stayed* when it lies below, *undecided* when "
+            "it spans it."
+        ),
         "",
         *_table(ctx),
         *_failed(ctx),
         "",
         "## What the runs show",
         "",
-        *(_density_findings(ctx) if name == "density" else _gamma_findings(ctx)),
+        *{"density": _density_findings, "gamma": _gamma_findings, "sink": _sink_findings}[name](
+            ctx
+        ),
         "",
         "## Figures",
         "",
@@ -529,3 +647,6 @@ def readme(ctx: dict) -> str:
     lines += ["## The literature (qualitatively)", ""]
     lines += [f"- {p}" for p in ctx["literature"]]
     return "\n".join(lines) + "\n"
+
+
+LITERATURE["sink"] = LITERATURE["density"]
