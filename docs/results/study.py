@@ -48,7 +48,7 @@ from vibroseg.initial import make_initial_state
 from vibroseg.scene import Scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_text import LITERATURE, readme  # noqa: E402
+from study_text import LITERATURE, headline, readme  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 #: study -> its axis (the maps are this axis against k); "sink" is the density study's
@@ -213,19 +213,30 @@ def reading(c: dict, d_small: float) -> str:
     return word + (" (one run)" if n == 1 else "")
 
 
-def settled_heights(camp: Campaign, df: pd.DataFrame, axis: str) -> dict[tuple, np.ndarray]:
-    """Per (k, axis value): the intruder's height when the floor starts (the first row of
-    each complete run's trajectory.csv, t = 0, after numerics.settle_time on a still
-    floor)."""
-    out: dict[tuple, list[float]] = {}
-    for _, r in df[df["status"] == "complete"].iterrows():
-        traj = camp.path / str(r["dir"]) / TRAJECTORY_FILE
-        if traj.is_file():
+def sink_cells(cs: list[dict], camp: Campaign, df: pd.DataFrame, axis: str) -> None:
+    """Add to each cell of the sink study the intruder's height when the floor starts
+    (the first row of each complete run's trajectory.csv, t = 0, after
+    numerics.settle_time on a still floor) and the sink h_end - h_settled, per run; and
+    its height as placed. The sink, not the climb from h_start, is what the reading uses:
+    the bed's first lurch throws a light intruder up during the start-up transient, so
+    h_start is not where it sat in the bed."""
+    scene = camp.scene
+    d = scene.particles.d_small
+    done = df[df["status"] == "complete"]
+    for c in cs:
+        rows = done[(done["k"] == c["k"]) & (done[axis] == c["value"])]
+        settled, end = [], []
+        for _, r in rows.iterrows():
+            traj = camp.path / str(r["dir"]) / TRAJECTORY_FILE
             first = pd.read_csv(traj, nrows=1)
-            out.setdefault((float(r["k"]), float(r[axis])), []).append(
-                float(first["intruder_y"].iloc[0])
-            )
-    return {key: np.asarray(v) for key, v in out.items()}
+            settled.append(float(first["intruder_y"].iloc[0]))
+            end.append(float(r["h_end"]))
+        rest = c["k"] * d / 2
+        settled_a, end_a = np.asarray(settled), np.asarray(end)
+        c["settled_rest"] = mean_ci((settled_a - rest) / d)
+        c["sink"] = mean_ci(end_a - settled_a)
+        c["sink_all"] = end_a - settled_a
+        c["placed_rest"] = (placed_height(scene, c["k"]) - rest) / d
 
 
 def placed_height(scene: Scene, k: float) -> float:
@@ -254,9 +265,10 @@ def paper_check(ks: list[float]) -> list[dict]:
 
 
 def sink_reading(c: dict, d_small: float) -> str:
-    """sank: the climb's interval lies below minus one small diameter; held: above it;
-    undecided: across it (one run: its value, marked)."""
-    mean, half, n = c["climb"]
+    """sank: the interval of the sink h_end - h_settled (:func:`sink_cells`) lies below
+    minus one small diameter; held: above it; undecided: across it (one run: its value,
+    marked)."""
+    mean, half, n = c["sink"]
     if n == 0:
         return "no complete run"
     half = half if n >= 2 else 0.0
@@ -270,7 +282,8 @@ def cells_table(cs: list[dict], d_small: float, axis: str, read=None) -> pd.Data
     for c in cs:
         row = {"k": c["k"], axis: c["value"], "n_runs": c["n_runs"], "n_complete": c["n"]}
         row |= {"n_rose": c["rose"], "n_climbed_runs": c["climbed_runs"]}
-        for key in ("climb", "h_end", "h_start", "U", "above_rest"):
+        keys = ("climb", "h_end", "h_start", "U", "above_rest")
+        for key in keys + (("sink", "settled_rest") if "sink" in c else ()):
             mean, half, n = c[key]
             row |= {key: mean, f"{key}_lo": mean - half, f"{key}_hi": mean + half}
             if key == "U":
@@ -392,13 +405,7 @@ def publish(
     cs = cells(df, axis, run_metas(camp), scene)
     read = sink_reading if name == "sink" else reading
     if name == "sink":
-        settled = settled_heights(camp, df, axis)
-        d = scene.particles.d_small
-        for c in cs:
-            rest = c["k"] * d / 2
-            h = settled.get((c["k"], c["value"]), np.zeros(0))
-            c["settled_rest"] = mean_ci((h - rest) / d)
-            c["placed_rest"] = (placed_height(scene, c["k"]) - rest) / d
+        sink_cells(cs, camp, df, axis)
     cells_table(cs, scene.particles.d_small, axis, read).to_csv(
         out / "cells.csv", index=False, float_format="%.6g"
     )
@@ -441,6 +448,7 @@ def publish(
         "paper_check": paper_check(sorted({c["k"] for c in cs})) if name == "gamma" else [],
     }
     (out / "README.md").write_text(readme(context))
+    (out / "headline.md").write_text(headline(context))
     return spent
 
 

@@ -514,8 +514,8 @@ def _sink_findings(ctx: dict) -> list[str]:
         row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
         words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
         lines.append(
-            f"- k = {k:g}, started on top of the bed: sank (climb interval below minus one "
-            f"small diameter, -{d_small:g} m) at {label} = "
+            f"- k = {k:g}, started on top of the bed: sank (interval of the sink h_end − "
+            f"h_settled below minus one small diameter, -{d_small:g} m) at {label} = "
             f"{_values([v for v, w in words.items() if w == 'sank'])}; held (interval above "
             f"it) at {_values([v for v, w in words.items() if w == 'held'])}; undecided at "
             f"{_values([v for v, w in words.items() if w == 'undecided'])}."
@@ -530,8 +530,15 @@ def _sink_findings(ctx: dict) -> list[str]:
                 f"{_ci(c['h_start_rest'], '.2g')} → {_ci(c['above_rest'], '.2g')}"
                 for c in row
             )
-            + ". Sinking while the bed settles (before the floor moves) is not in the climb, "
-            "which starts at h_start."
+            + ". The sink is measured from the settled height, not from h_start: the bed's "
+            "first lurch throws a light intruder up during the start-up transient, so h_start "
+            "is not where it sat in the bed; what it sank while the bed settled on the still "
+            "floor (placed → settled) is not in the sink either."
+        )
+        lines.append(
+            "  - the sink h_end − h_settled [m], per cell: "
+            + "; ".join(f"{c['value']:g}: {_ci(c['sink'])}" for c in row)
+            + "."
         )
     lines += _neighbour_lines(ctx, label)
     lines += _reference_lines(ctx, label)
@@ -617,9 +624,10 @@ def readme(ctx: dict) -> str:
         "diameter with U > 0, significant or not (vibroseg.campaign.fit.climbed, the count "
         "the paper campaign's README uses). "
         + (
-            f"**Reading** of a cell: *sank* when its climb interval lies below minus one "
-            f"small diameter (-{d_small:g} m), *held* when it lies above, *undecided* when "
-            "it spans it."
+            f"**Reading** of a cell: *sank* when the interval of its sink h_end − h_settled "
+            "(h_settled: the height when the floor starts, after settling; below) lies "
+            f"below minus one small diameter (-{d_small:g} m), *held* when it lies above, "
+            "*undecided* when it spans it."
             if name == "sink"
             else f"**Reading** of a cell: *climbed* when its climb interval lies above one "
             f"small diameter ({d_small:g} m), *stayed* when it lies below, *undecided* when "
@@ -650,3 +658,81 @@ def readme(ctx: dict) -> str:
 
 
 LITERATURE["sink"] = LITERATURE["density"]
+
+
+def _separated(ctx: dict) -> str:
+    ns = ctx["neighbours"]
+    sep = [f"{n['a']:g}/{n['b']:g}" for n in ns if n["climb"][2] or n["h_end"][2]]
+    not_sep = [
+        f"{n['a']:g}/{n['b']:g}"
+        for n in ns
+        if not (n["climb"][2] or n["h_end"][2])
+        and (math.isfinite(n["climb"][1]) or math.isfinite(n["h_end"][1]))
+    ]
+    return (
+        f"neighbours separated (climb or h_end, Welch 95 %): {', '.join(sep) or 'none'}; "
+        f"not separated: {', '.join(not_sep) or 'none'}"
+    )
+
+
+def headline(ctx: dict) -> str:
+    """A few bullets for the project README (its include block), from the same cells."""
+    name, d_small = ctx["name"], ctx["camp"].scene.particles.d_small
+    s = ctx["cost"]
+    link = f"docs/results/{name}/README.md"
+    lines = []
+    for k in sorted({c["k"] for c in ctx["cells"]}):
+        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+        g = _by_reading(row, ctx["reading"], d_small)
+        if name == "gamma":
+            up = [c["value"] for c in g["stayed"]]
+            down = [c["value"] for c in g["climbed"]]
+            paper = [c for c in ctx.get("paper_check") or [] if c["k"] == k]
+            if up and down and max(up) < min(down):
+                where = f"segregation starts between Gamma = {max(up):g} and {min(down):g}"
+            elif up and not down and paper and paper[0]["climbed"] * 2 > paper[0]["n"]:
+                where = (
+                    f"no cell climbed by its interval in {ctx['camp'].scene.numerics.duration:g}"
+                    f" s; at Gamma = {row[-1]['value']:g} the paper campaign's runs climbed in "
+                    f"{paper[0]['climbed']}/{paper[0]['n']} (10 s), so on that evidence the "
+                    f"onset lies between Gamma = {max(up):g} and {row[-1]['value']:g}"
+                )
+            else:
+                where = "the grid does not place the onset"
+            lines.append(
+                f"- **Shaking strength, k = {k:g}** ({row[0]['n_runs']} seeds, "
+                f"{ctx['camp'].scene.numerics.duration:g} s): stayed at Gamma = {_values(up)}, "
+                f"climbed at {_values(down)}, undecided at "
+                f"{_values([c['value'] for c in g['undecided']])}: {where}."
+            )
+        elif name == "density":
+            words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
+            lines.append(
+                f"- **Intruder density, k = {k:g}** (Gamma = 24.4, from the floor, "
+                f"{row[0]['n_runs']} seeds): climbed at rho_large = "
+                f"{_values([v for v, w in words.items() if w == 'climbed'])} kg/m^3, "
+                f"stayed at {_values([v for v, w in words.items() if w == 'stayed'])}, "
+                f"undecided at {_values([v for v, w in words.items() if w == 'undecided'])}; "
+                + _separated(ctx)
+                + "."
+            )
+        else:
+            words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
+            same = [
+                r["value"]
+                for r in ctx["reference"]
+                if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) <= r["h_end"][1]
+            ]
+            lines.append(
+                f"- **Sinking, k = {k:g}** (started on top of the bed, {row[0]['n_runs']} "
+                f"seeds): sank more than one small diameter at rho_large = "
+                f"{_values([v for v, w in words.items() if w == 'sank'])} kg/m^3, held at "
+                f"{_values([v for v, w in words.items() if w == 'held'])}, undecided at "
+                f"{_values([v for v, w in words.items() if w == 'undecided'])}; it ends at the "
+                f"same height as from the floor (h_end, Welch 95 %) at {_values(same)}."
+            )
+    lines.append(
+        f"  Cost: {s['cpu_time_s'] / 60:.1f} CPU-minutes, {s['span_wall_time_s'] / 60:.1f} min "
+        f"of wall time on the 2-core machine; [{link}]({link})."
+    )
+    return "\n".join(lines) + "\n"
