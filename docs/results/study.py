@@ -42,7 +42,7 @@ from vibroseg import campaigns
 from vibroseg.campaign import Campaign, load_campaign
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.maps import map_name
-from vibroseg.constants import TRAJECTORY_FILE
+from vibroseg.constants import SAMPLES_FILE, TRAJECTORY_FILE
 from vibroseg.fitting.intervals import diff_ci, mean_ci
 from vibroseg.initial import make_initial_state
 from vibroseg.scene import Scene
@@ -110,9 +110,24 @@ def run_metas(camp: Campaign) -> pd.DataFrame:
                 "cpu_time_s": meta.get("cpu_time_s"),
                 "simulated_s": (meta.get("n_steps") or 0) * num["timestep"],
                 "max_overlap": meta.get("max_overlap_fraction"),
+                "fastest": fastest_disc(camp.path / entry["dir"] / SAMPLES_FILE),
+                "speed_limit": (meta.get("stability_limits") or {}).get("speed_limit"),
             }
         )
     return pd.DataFrame(rows)
+
+
+def fastest_disc(path: Path) -> float:
+    """The fastest sampled particle speed once the floor moves (t >= 0) [m/s], from a
+    complete run's samples.npz (nan without one)."""
+    if not path.is_file():
+        return math.nan
+    with np.load(path) as z:
+        t, v = z["t"], z["v"]
+    moving = t >= 0
+    if not moving.any():
+        return math.nan
+    return float(np.sqrt((v[moving] ** 2).sum(axis=2)).max())
 
 
 def load_over(loadlog: Path | None, t0: datetime, t1: datetime) -> dict:
@@ -171,6 +186,8 @@ def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> lis
     """Per (k, axis value): counts and the 95 % Student-t intervals over seeds of the
     climb h_end - h_start, h_end, h_start and the fitted U (every run with a fit)."""
     overlap = dict(zip(metas["dir"], metas["max_overlap"], strict=True)) if len(metas) else {}
+    fastest = dict(zip(metas["dir"], metas["fastest"], strict=True)) if len(metas) else {}
+    limit = dict(zip(metas["dir"], metas["speed_limit"], strict=True)) if len(metas) else {}
     rows = []
     ended = df[~df["status"].isin(UNFINISHED)]  # a cut-off run is in "not run", not here
     for (k, v), g in ended.groupby(["k", axis]):
@@ -195,9 +212,16 @@ def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> lis
                 "above_rest": mean_ci((h1 - d_large / 2) / scene.particles.d_small),
                 "h_start_rest": mean_ci((h0 - d_large / 2) / scene.particles.d_small),
                 "max_overlap": _deepest(g, overlap),
+                "fastest": _largest([fastest.get(d) for d in g["dir"]]),
+                "speed_limit": _largest([limit.get(d) for d in g["dir"]]),
             }
         )
     return rows
+
+
+def _largest(values: list) -> float:
+    found = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    return max(found) if found else math.nan
 
 
 def reading(c: dict, d_small: float) -> str:
@@ -288,7 +312,8 @@ def cells_table(cs: list[dict], d_small: float, axis: str, read=None) -> pd.Data
             row |= {key: mean, f"{key}_lo": mean - half, f"{key}_hi": mean + half}
             if key == "U":
                 row["n_U"] = n
-        row |= {"max_overlap": c["max_overlap"], "reading": read(c, d_small)}
+        row |= {"max_overlap": c["max_overlap"], "fastest": c["fastest"]}
+        row |= {"speed_limit": c["speed_limit"], "reading": read(c, d_small)}
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -200,8 +200,9 @@ def _table(ctx: dict) -> list[str]:
     axis, d_small = ctx["axis"], ctx["camp"].scene.particles.d_small
     lines = [
         f"| k | {axis} | runs: complete / rose / climbed | climb h_end − h_start [m] | h_end [m] "
-        "| (h_end − D/2) / d | U, every fit [m/s] (fits) | deepest overlap | reading |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| (h_end − D/2) / d | U, every fit [m/s] (fits) | deepest overlap "
+        "| fastest sampled disc (limit) [m/s] | reading |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in ctx["cells"]:
         lines.append(
@@ -209,6 +210,7 @@ def _table(ctx: dict) -> list[str]:
             f"{c['climbed_runs']} "
             f"| {_ci(c['climb'])} | {_ci(c['h_end'])} | {_ci(c['above_rest'], '.2g')} "
             f"| {_ci(c['U'])} ({c['U'][2]}) | {_f(c['max_overlap'], '.3f')} "
+            f"| {_f(c['fastest'], '.3g')} ({_f(c['speed_limit'], '.3g')}) "
             f"| {ctx['reading'](c, d_small)} |"
         )
     return lines
@@ -383,9 +385,27 @@ def _density_findings(ctx: dict) -> list[str]:
                     else "."
                 )
             )
+        lines += _speed_line(row, label)
     lines += _neighbour_lines(ctx, label)
     lines += _reference_lines(ctx, label)
     return lines
+
+
+def _speed_line(row: list[dict], label: str) -> list[str]:
+    """The fastest sampled disc per cell against the speed limit the runs ran under."""
+    have = [c for c in row if math.isfinite(c["fastest"]) and math.isfinite(c["speed_limit"])]
+    if not have:
+        return []
+    share = max(c["fastest"] / c["speed_limit"] for c in have)
+    return [
+        "  - Speeds: the fastest sampled disc of a cell's runs, by "
+        + label
+        + ": "
+        + "; ".join(f"{c['value']:g}: {c['fastest']:.3g} m/s" for c in have)
+        + f"; at most {share:.2f} of the speed limit the runs ran under (meta.json "
+        "stability_limits, with the pinch term v_floor sqrt(M_large/m_small), "
+        'docs/stability.md "Heavy intruders").'
+    ]
 
 
 def _reference_lines(ctx: dict, label: str) -> list[str]:
@@ -540,6 +560,7 @@ def _sink_findings(ctx: dict) -> list[str]:
             + "; ".join(f"{c['value']:g}: {_ci(c['sink'])}" for c in row)
             + "."
         )
+        lines += _speed_line(row, label)
     lines += _neighbour_lines(ctx, label)
     lines += _reference_lines(ctx, label)
     return lines
