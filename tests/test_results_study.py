@@ -1,4 +1,4 @@
-"""docs/results/study.py, the publisher of the density and gamma studies: the parts that
+"""docs/results/study.py, the publisher of the density, gamma and sink studies: the parts
 decide what its README says (which cells climbed, what was not run, the cost window and
 load) on hand-made inputs whose answers are known."""
 
@@ -64,11 +64,32 @@ def test_not_run_is_the_campaign_grid_minus_the_finished_runs(study) -> None:
     assert (float(spec.k[0]), float(first), 1) not in not_run
 
 
-def test_the_renice_window_counts_only_the_overlap(study) -> None:
-    t = lambda h, m, day=15: datetime(2026, 12, day, h, m, tzinfo=UTC)  # noqa: E731
-    assert study._renice_overlap(t(23, 0, 14), t(0, 0)) == 0.0
-    assert study._renice_overlap(t(0, 39), t(0, 49)) == 600.0
-    assert study._renice_overlap(t(23, 0, 14), t(2, 0)) == 41 * 60.0  # 00:29 to 01:10
+def test_the_commit_is_the_campaigns_own_line(study, tmp_path) -> None:
+    # run_studies.sh appends "CAMPAIGN COMMIT" per sweep to WORK/COMMIT; the campaign
+    # folder is WORK/CAMPAIGN
+    work = tmp_path / "work"
+    (work / "gamma").mkdir(parents=True)
+    (work / "COMMIT").write_text("gamma aaa\ndensity bbb\nsink bbb\ndensity ccc\n")
+    assert study.commit_of("gamma", work / "gamma") == "aaa"
+    assert study.commit_of("density", work / "density") == "ccc"  # the last sweep's
+    assert study.commit_of("tradeoff", work / "tradeoff") is None
+    # an older round's file: one commit for every campaign
+    (work / "COMMIT").write_text("1be295a\n")
+    assert study.commit_of("sink", work / "sink") == "1be295a"
+
+
+def test_a_top_start_cell_is_read_from_its_sink_against_one_diameter(study) -> None:
+    d = 0.01
+
+    def cell(sinks: list[float]) -> dict:
+        return {"sink": mean_ci(np.asarray(sinks, float))}
+
+    assert study.sink_reading(cell([-0.05, -0.06, -0.055]), d) == "sank"
+    assert study.sink_reading(cell([0.01, 0.02, 0.015]), d) == "held"
+    # the mean sank more than a diameter, but the 3-seed interval reaches above -d
+    assert study.sink_reading(cell([0.0, -0.02, -0.04]), d) == "undecided"
+    assert study.sink_reading(cell([-0.05]), d) == "sank (one run)"
+    assert study.sink_reading(cell([]), d) == "no complete run"
 
 
 def test_load_over_a_span_reads_only_the_lines_inside_it(study, tmp_path) -> None:
