@@ -1,6 +1,6 @@
 """docs/results/study.py, the publisher of the density, gamma and sink studies: the parts
-decide what its README says (which cells climbed, what was not run, the cost window and
-load) on hand-made inputs whose answers are known."""
+that decide what its README says (which cells climbed or sank, what was not run, the
+commit, the load) on hand-made inputs whose answers are known."""
 
 from __future__ import annotations
 
