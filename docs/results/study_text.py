@@ -317,12 +317,20 @@ def _neighbour_lines(ctx: dict, label: str) -> list[str]:
     return lines
 
 
+def _rows(ctx: dict) -> list[tuple[float, list[dict]]]:
+    """The cells of each k, in order of the study's axis."""
+    cells = ctx["cells"]
+    return [
+        (k, sorted((c for c in cells if c["k"] == k), key=lambda c: c["value"]))
+        for k in sorted({c["k"] for c in cells})
+    ]
+
+
 def _density_findings(ctx: dict) -> list[str]:
     d_small = ctx["camp"].scene.particles.d_small
     label = "rho_large"
     lines = []
-    for k in sorted({c["k"] for c in ctx["cells"]}):
-        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+    for k, row in _rows(ctx):
         g = _by_reading(row, ctx["reading"], d_small)
         lines.append(
             f"- k = {k:g}: climbed (climb interval above one small diameter, {d_small:g} m) at "
@@ -474,8 +482,7 @@ def _gamma_findings(ctx: dict) -> list[str]:
     duration = ctx["camp"].scene.numerics.duration
     label = "Gamma"
     lines = []
-    for k in sorted({c["k"] for c in ctx["cells"]}):
-        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+    for k, row in _rows(ctx):
         g = _by_reading(row, ctx["reading"], d_small)
         moved = [
             c["value"] for c in row if c["climb"][2] >= 2 and c["climb"][0] - c["climb"][1] > 0
@@ -530,8 +537,7 @@ def _sink_findings(ctx: dict) -> list[str]:
     d_small = ctx["camp"].scene.particles.d_small
     label = "rho_large"
     lines = []
-    for k in sorted({c["k"] for c in ctx["cells"]}):
-        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+    for k, row in _rows(ctx):
         words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
         lines.append(
             f"- k = {k:g}, started on top of the bed: sank (interval of the sink h_end − "
@@ -702,8 +708,7 @@ def headline(ctx: dict) -> str:
     s = ctx["cost"]
     link = f"docs/results/{name}/README.md"
     lines = []
-    for k in sorted({c["k"] for c in ctx["cells"]}):
-        row = sorted((c for c in ctx["cells"] if c["k"] == k), key=lambda c: c["value"])
+    for k, row in _rows(ctx):
         g = _by_reading(row, ctx["reading"], d_small)
         if name == "gamma":
             up = [c["value"] for c in g["stayed"]]
