@@ -48,6 +48,17 @@ def _band(blocks, grid, y: float, w: float) -> np.ndarray:
     return np.abs(grid.centres - y) <= w + 1e-12
 
 
+def _empty_samples(path: Path) -> None:
+    """Rewrite a run's samples.npz with the same arrays cut to no sample (and no contact)."""
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    for key in ("t", "step", "floor_y", "x", "v", "engine_stress"):
+        arrays[key] = arrays[key][:0]
+    arrays.update(c_ptr=arrays["c_ptr"][:1], c_i=arrays["c_i"][:0], c_j=arrays["c_j"][:0])
+    arrays.update(c_f=arrays["c_f"][:0], c_b=arrays["c_b"][:0])
+    np.savez(path, **arrays)
+
+
 def test_the_rising_run_reaches_alpha_through_eqs_6_and_8_to_11() -> None:
     res = _analysis(lam=LAM)
     f, sc = res.forces, res.run.scene
@@ -342,13 +353,7 @@ def test_a_short_run_without_steady_state_averages_all_its_cycles(tmp_path) -> N
         analyze(tiny)
     none = tmp_path / "none"
     shutil.copytree(REF, none)
-    with np.load(none / "samples.npz") as data:
-        arrays = {k: data[k] for k in data.files}
-    for key in ("t", "step", "floor_y", "x", "v", "engine_stress"):
-        arrays[key] = arrays[key][:0]
-    arrays.update(c_ptr=arrays["c_ptr"][:1], c_i=arrays["c_i"][:0], c_j=arrays["c_j"][:0])
-    arrays.update(c_f=arrays["c_f"][:0], c_b=arrays["c_b"][:0])
-    np.savez(none / "samples.npz", **arrays)
+    _empty_samples(none / "samples.npz")
     with pytest.raises(AnalysisError, match="samples.npz holds no samples"):
         analyze(none)
 
@@ -478,13 +483,7 @@ def test_the_slab_grid_needs_a_sample(tmp_path) -> None:
     assert one.samples["t"].size == 1 and _grid(one, 0.01).n >= 1
     none = tmp_path / "none"
     shutil.copytree(tmp_path / "one", none)
-    with np.load(none / "samples.npz") as data:
-        arrays = {k: data[k] for k in data.files}
-    for key in ("t", "step", "floor_y", "x", "v", "engine_stress"):
-        arrays[key] = arrays[key][:0]
-    arrays.update(c_ptr=arrays["c_ptr"][:1], c_i=arrays["c_i"][:0], c_j=arrays["c_j"][:0])
-    arrays.update(c_f=arrays["c_f"][:0], c_b=arrays["c_b"][:0])
-    np.savez(none / "samples.npz", **arrays)
+    _empty_samples(none / "samples.npz")
     with pytest.raises(AnalysisError, match=r"none: samples\.npz holds no samples"):
         _grid(RunDir(none), 0.01)
 

@@ -87,10 +87,11 @@ def _num(df: pd.DataFrame, col: str) -> np.ndarray:
     return pd.to_numeric(df[col], errors="coerce").to_numpy(float)
 
 
-def run_metas(camp: Campaign) -> pd.DataFrame:
+def run_metas(camp: Campaign, *, speeds: bool = True) -> pd.DataFrame:
     """One row per run of the campaign that finished (complete or not): its directory,
     status, start and finish, engine wall and CPU seconds, simulated seconds, deepest
-    overlap (meta.json)."""
+    overlap (meta.json); with ``speeds``, the fastest sampled disc (samples.npz, the one
+    column that reads more than meta.json) and the speed limit the run recorded."""
     rows = []
     for entry in camp.index.values():
         path = camp.path / entry["dir"] / "meta.json"
@@ -110,7 +111,9 @@ def run_metas(camp: Campaign) -> pd.DataFrame:
                 "cpu_time_s": meta.get("cpu_time_s"),
                 "simulated_s": (meta.get("n_steps") or 0) * num["timestep"],
                 "max_overlap": meta.get("max_overlap_fraction"),
-                "fastest": fastest_disc(camp.path / entry["dir"] / SAMPLES_FILE),
+                "fastest": (
+                    fastest_disc(camp.path / entry["dir"] / SAMPLES_FILE) if speeds else math.nan
+                ),
                 "speed_limit": (meta.get("stability_limits") or {}).get("speed_limit"),
             }
         )
@@ -145,9 +148,10 @@ def load_over(loadlog: Path | None, t0: datetime, t1: datetime) -> dict:
     return {"load_mean": float(np.mean(loads)), "load_max": max(loads), "load_samples": len(loads)}
 
 
-def cost(camp: Campaign, loadlog: Path | None, sweep_wall: float | None, argv: list[str]) -> dict:
-    """What the study's runs cost, from their meta.json."""
-    metas = run_metas(camp)
+def cost(
+    metas: pd.DataFrame, loadlog: Path | None, sweep_wall: float | None, argv: list[str]
+) -> dict:
+    """What the study's runs cost, from their meta.json (:func:`run_metas`)."""
     out: dict = {"runs_finished": len(metas), "command": " ".join(argv)}
     if metas.empty:
         return out
@@ -338,8 +342,7 @@ def _deepest(g: pd.DataFrame, overlap: dict) -> float:
     for reason in g["reason"].dropna().astype(str):
         m = re.search(r"an overlap of ([0-9.]+) diameters", reason)
         found.append(float(m.group(1)) if m else None)
-    found = [x for x in found if x is not None and math.isfinite(x)]
-    return max(found) if found else math.nan
+    return _largest(found)
 
 
 def compare_reference(cs: list[dict], ref: Campaign, axis: str) -> list[dict]:
@@ -347,7 +350,7 @@ def compare_reference(cs: list[dict], ref: Campaign, axis: str) -> list[dict]:
     differences (this minus reference) of h_end and climb, the reference's counts and
     its deepest overlap."""
     df = ref.summary()
-    metas = run_metas(ref)
+    metas = run_metas(ref, speeds=False)
     overlap = dict(zip(metas["dir"], metas["max_overlap"], strict=True)) if len(metas) else {}
     out = []
     for c in cs:
@@ -414,7 +417,8 @@ def publish(
     df = camp.summary()
     axis = STUDIES[name]
     argv = ["python", "docs/results/study.py", *sys.argv[1:]]
-    spent = cost(camp, loadlog, sweep_wall, argv)
+    metas = run_metas(camp)
+    spent = cost(metas, loadlog, sweep_wall, argv)
     text = json.dumps(spent, indent=2) + "\n"
     (out / "cost.json").write_text(text)
     if bench:
@@ -427,7 +431,7 @@ def publish(
     shutil.copy(work / Campaign.SUMMARY_FILE, out / "summary.csv")
     shutil.copy(campaigns.find(name), out / f"{name}.toml")
     scene = camp.scene
-    cs = cells(df, axis, run_metas(camp), scene)
+    cs = cells(df, axis, metas, scene)
     read = sink_reading if name == "sink" else reading
     if name == "sink":
         sink_cells(cs, camp, df, axis)

@@ -572,6 +572,14 @@ def _sink_findings(ctx: dict) -> list[str]:
     return lines
 
 
+def _final_heights_agree(refs: list[dict]) -> tuple[list[float], list[float]]:
+    """The values where the two starts' final heights do not differ significantly, and
+    those where they do (cells with an interval only)."""
+    known = [r for r in refs if math.isfinite(r["h_end"][1])]
+    same = [r["value"] for r in known if abs(r["h_end"][0]) <= r["h_end"][1]]
+    return same, [r["value"] for r in known if abs(r["h_end"][0]) > r["h_end"][1]]
+
+
 def _start_lines(ctx: dict, label: str) -> list[str]:
     """The sink study against the density study's same cells: where each start ends."""
     refs = ctx["reference"]
@@ -590,16 +598,7 @@ def _start_lines(ctx: dict, label: str) -> list[str]:
             f"| {r['k']:g} | {r['value']:g} | {r['ref_complete']} / {r['ref_runs']} "
             f"| {_diff(r['h_end'])} | {_diff(r['climb'])} |"
         )
-    same = [
-        r["value"]
-        for r in refs
-        if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) <= r["h_end"][1]
-    ]
-    apart = [
-        r["value"]
-        for r in refs
-        if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) > r["h_end"][1]
-    ]
+    same, apart = _final_heights_agree(refs)
     lines += [
         "",
         f"- the two starts end at heights that do not differ significantly at {label} = "
@@ -744,11 +743,7 @@ def headline(ctx: dict) -> str:
             )
         else:
             words = {c["value"]: ctx["reading"](c, d_small).split(" ")[0] for c in row}
-            same = [
-                r["value"]
-                for r in ctx["reference"]
-                if math.isfinite(r["h_end"][1]) and abs(r["h_end"][0]) <= r["h_end"][1]
-            ]
+            same, _ = _final_heights_agree(ctx["reference"])
             lines.append(
                 f"- **Sinking, k = {k:g}** (started on top of the bed, {row[0]['n_runs']} "
                 f"seeds): sank more than one small diameter at rho_large = "
