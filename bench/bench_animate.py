@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from vibroseg.constants import RUN_SCHEMA, STATUS_COMPLETE
-from vibroseg.plot_bed import INTRUDER_COLOUR, SMALL_COLOUR
+from vibroseg.viz.bed import INTRUDER_COLOUR, SMALL_COLOUR
 from vibroseg.rundir import SampleRecorder
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json
 from vibroseg.viz.animate import animate_run
 

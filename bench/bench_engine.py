@@ -2,7 +2,7 @@
 
 Renders the deck and initial.data of one scene into a folder and runs
 ``lmp -in deck.lmp`` there (the wheel's own executable), and runs the same scene
-in-process with ``vibroseg.run.run_scene`` (which samples the state 8 times a
+in-process with ``vibroseg.run.execute.run_scene`` (which samples the state 8 times a
 cycle and checks stability at each sample), interleaved, ``--repeats`` times.
 Reports wall times, steps/s, and LAMMPS' own loop time from each log, and the
 ratio in-process / raw of each.
@@ -119,9 +119,9 @@ def main() -> None:
     from vibroseg.constants import DECK_FILE, ENGINE_LOG_FILE, INITIAL_DATA_FILE
     from vibroseg.engine.lammps_deck import render_lammps
     from vibroseg.engine.datafile import write_data_file
-    from vibroseg.initial import make_initial_state
-    from vibroseg.run import run_scene
-    from vibroseg.scene import Scene
+    from vibroseg.scene.initial import make_initial_state
+    from vibroseg.run.execute import run_scene
+    from vibroseg.scene.model import Scene
 
     scene = Scene.preset("paper").with_overrides(
         {

@@ -30,7 +30,7 @@ from bench_engine import RESULTS, machine, write_result  # noqa: E402
 
 
 def one_run(scene, out: Path) -> dict:
-    from vibroseg.run import run_scene
+    from vibroseg.run.execute import run_scene
 
     start = time.perf_counter()
     run = run_scene(scene, out, progress=False)
@@ -53,7 +53,7 @@ def one_run(scene, out: Path) -> dict:
 
 
 def particle_scaling(counts: list[int], work: Path) -> list[dict]:
-    from vibroseg.scene import Scene
+    from vibroseg.scene.model import Scene
 
     rows = []
     for n in counts:
@@ -86,7 +86,7 @@ def particle_scaling(counts: list[int], work: Path) -> list[dict]:
 def _sweep(work: Path, workers: int, tag: str) -> float:
     from vibroseg.campaign import CampaignSpec
     from vibroseg.campaign.executor import sweep
-    from vibroseg.scene import Scene
+    from vibroseg.scene.model import Scene
 
     scene = Scene.preset("paper").with_overrides(
         {"numerics.timestep": 2e-5, "numerics.duration": 3.0}

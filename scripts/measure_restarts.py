@@ -33,10 +33,10 @@ import numpy as np
 
 from vibroseg.constants import WALL_FLOOR
 from vibroseg.engine import lammps_driver
-from vibroseg.extend import extend_run
-from vibroseg.run import run_scene
+from vibroseg.run.extend import extend_run
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 FIRST, TOTAL, CHECKPOINT = 2.0, 3.0, 1.0
 FRICTION = 0.5

@@ -55,7 +55,7 @@ def kill_after_checkpoint(
     it as soon as its checkpoint.json has reached ``step`` (or after 120 s, or when it
     ended by itself): what a crash mid-run leaves behind."""
     code = (
-        "from vibroseg.run import run_scene; from vibroseg.scene import Scene; "
+        "from vibroseg.run.execute import run_scene; from vibroseg.scene.model import Scene; "
         f"run_scene(Scene.preset('tiny').with_overrides({overrides!r}), "
         f"{str(out)!r}, progress=False, checkpoint_every={checkpoint_every!r})"
     )

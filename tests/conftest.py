@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 

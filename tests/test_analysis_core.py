@@ -362,7 +362,7 @@ def test_write_puts_profile_and_forces_beside_the_run(tmp_path) -> None:
     dst = tmp_path / "k4"
     shutil.copytree(K4, dst)
     res = analyze(dst)
-    assert res.write(figure=False) == dst
+    assert res.write() == dst
     assert not (dst / PROFILE_FIGURE).exists()
     text = (dst / "profile.csv").read_text()
     assert text.startswith("# vibroseg profile: slab y in the lab frame")
@@ -373,10 +373,10 @@ def test_write_puts_profile_and_forces_beside_the_run(tmp_path) -> None:
     assert load_forces(dst) == json.loads(json.dumps(res.forces))
     out = tmp_path / "elsewhere"
     out.mkdir()
-    assert res.write(out, figure=False) == out
+    assert res.write(out) == out
     assert (out / "forces.json").is_file() and not (out / PROFILE_FIGURE).exists()
     assert isinstance(pd.read_csv(out / "profile.csv", comment="#"), pd.DataFrame)
-    # profile.png itself is drawn by vibroseg.plot (tests/test_cli_analyze.py renders
+    # profile.png itself is drawn by vibroseg.viz.figures (tests/test_cli_analyze.py renders
     # it): left out here, where every mutant of the analysis reruns this test
 
 
@@ -464,7 +464,7 @@ def test_load_profile_and_forces_of_an_incomplete_run(tmp_path) -> None:
     dst = tmp_path / "k4"
     shutil.copytree(K4, dst)
     res = analyze(dst)
-    res.write(figure=False)
+    res.write()
     meta = json.loads((dst / "meta.json").read_text())
     meta["status"] = "failed"
     (dst / "meta.json").write_text(json.dumps(meta))

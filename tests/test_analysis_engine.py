@@ -11,9 +11,9 @@ from vibroseg.analysis.profile import per_cycle_means
 from vibroseg.analysis.steady import cycle_of_samples
 from vibroseg.analysis.stress import box_sums, collisional_sums
 from vibroseg.constants import WALL_FLOOR
-from vibroseg.fitting.intervals import long_run_se
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
+from vibroseg.stats import long_run_se
 
 pytestmark = pytest.mark.engine
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vibroseg.analysis.rise import height_cycle_means, rise_speed, slope_with_error, startup_end
-from vibroseg.fitting.intervals import long_run_se
+from vibroseg.stats import long_run_se
 
 PERIOD = 1 / 29.85
 SPC = 8

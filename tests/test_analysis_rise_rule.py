@@ -10,7 +10,7 @@ import pytest
 
 from vibroseg.analysis import rise as rz
 from vibroseg.analysis.rise import height_cycle_means, planned_cycles, rise_speed, startup_end
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 PERIOD = 0.04
 SPC = 8

@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 
 from vibroseg.analysis import analyze
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
 
 pytestmark = [pytest.mark.slow, pytest.mark.engine]
 

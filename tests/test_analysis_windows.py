@@ -17,7 +17,7 @@ from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.analysis.stress import SlabSums
 from vibroseg.constants import WALL_FLOOR, WALL_LID
 from vibroseg.errors import AnalysisError, ConfigError
-from vibroseg.fitting.intervals import long_run_se
+from vibroseg.stats import long_run_se
 
 
 def test_slab_grid_covers_exactly_to_the_top() -> None:

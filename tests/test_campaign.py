@@ -24,7 +24,7 @@ from vibroseg.campaign import (
 from vibroseg.campaign.executor import sweep
 from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 FAKE_ENGINE = {"name": "lammps", "version": 20250722}
 

@@ -22,7 +22,7 @@ from vibroseg.campaign.spec import plan_runs
 from vibroseg.cli import main
 from vibroseg.constants import GRAVITY
 from vibroseg.errors import ConfigError, FitError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 #: plan_runs needs an engine description only for the run id
 INFO = {"name": "lammps", "version": 20250722}

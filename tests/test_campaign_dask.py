@@ -23,7 +23,7 @@ from vibroseg.campaign.cluster import jobqueue_cluster
 from vibroseg.campaign.executor import sweep
 from vibroseg.errors import ConfigError
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 DASK = str(Path(sys.executable).with_name("dask"))
 #: columns that measure the machine, not the result

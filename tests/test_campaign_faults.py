@@ -12,7 +12,7 @@ from _faults import kill_k4_always, kill_k4_once
 from vibroseg.campaign import Campaign, CampaignSpec, read_summary
 from vibroseg.campaign.executor import sweep
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 pytestmark = pytest.mark.engine
 

@@ -24,7 +24,7 @@ from vibroseg import paper
 from vibroseg.campaign import Campaign
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.report import CLIMBED_HEADER, CLIMBED_LEGEND, ROSE_LEGEND
-from vibroseg.plot import alpha_figure
+from vibroseg.viz.figures import alpha_figure
 
 pytestmark = pytest.mark.engine
 

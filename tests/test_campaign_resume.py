@@ -22,7 +22,7 @@ from vibroseg.campaign.status import campaign_status, pid_alive
 from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 pytestmark = pytest.mark.engine
 
@@ -87,7 +87,7 @@ def test_status_sees_a_running_run_and_its_death(tmp_path):
     [entry] = camp.index.values()
     out = camp.run_path(entry["dir"])
     code = (
-        "from vibroseg.run import run_scene; from vibroseg.scene import Scene; "
+        "from vibroseg.run.execute import run_scene; from vibroseg.scene.model import Scene; "
         "run_scene(Scene.preset('tiny').with_overrides({'numerics.duration': 30.0}), "
         f"{str(out)!r}, progress=False, overwrite=True)"
     )
@@ -144,7 +144,7 @@ def test_sweep_resumes_a_run_cut_off_after_a_checkpoint(tmp_path):
     [task] = plan_runs(scene, (3.0,), (1,), get_engine("lammps").info())
     out = tmp_path / "runs" / task.dirname
     code = (
-        "from vibroseg.run import run_scene; from vibroseg.scene import Scene; "
+        "from vibroseg.run.execute import run_scene; from vibroseg.scene.model import Scene; "
         "run_scene(Scene.preset('tiny').with_overrides({'numerics.duration': 3.0}), "
         f"{str(out)!r}, progress=False, checkpoint_every=1.0)"
     )

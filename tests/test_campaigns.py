@@ -1,4 +1,4 @@
-"""The packaged campaign files (vibroseg.campaigns) and `vibroseg campaigns`."""
+"""The packaged campaign files (vibroseg.campaign.packaged) and `vibroseg campaigns`."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from vibroseg import campaigns
 from vibroseg.campaign import load_campaign
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.cli import cli, main
 from vibroseg.errors import ConfigError
 
@@ -79,7 +79,7 @@ def test_sweep_refuses_an_unknown_campaign_in_one_line(tmp_path, capsys) -> None
 def test_the_wheel_declares_every_packaged_file() -> None:
     # the package-data glob must cover every file here, or a wheel would lack it
     text = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text()
-    assert '"vibroseg.campaigns" = ["*.toml"]' in text
+    assert '"vibroseg.campaign.packaged" = ["*.toml"]' in text
     folder = campaigns.find("quick").parent
     data = sorted(p.name for p in folder.iterdir() if p.is_file() and p.suffix != ".py")
     assert data == [f"{n}.toml" for n in campaigns.names()]  # nothing but *.toml beside it

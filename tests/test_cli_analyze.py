@@ -14,8 +14,8 @@ from vibroseg.analysis import load_profile
 from vibroseg.cli import cli
 from vibroseg.constants import FORCES_FILE, PROFILE_FIGURE, PROFILE_FILE
 from vibroseg.errors import AnalysisError
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
 
 
 def _main(*args: str) -> subprocess.CompletedProcess:

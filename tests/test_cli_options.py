@@ -12,7 +12,7 @@ from vibroseg.cli import COMMANDS, CONTEXT_SETTINGS, cli
 from vibroseg.cli.options import FLAGS, error_message
 from vibroseg.constants import ENGINES
 from vibroseg.errors import ConfigError, FitError
-from vibroseg.scene import PRESETS
+from vibroseg.scene.io import PRESETS
 
 
 def _command(name: str) -> click.Command:

@@ -11,9 +11,9 @@ import pytest
 
 from vibroseg.analysis import AnalysisOptions, analyze
 from vibroseg.constants import TRAJECTORY_COLUMNS, WALL_FLOOR
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 pytestmark = [pytest.mark.liggghts, pytest.mark.engine]
 

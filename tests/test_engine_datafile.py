@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from vibroseg.engine.datafile import DataFile, DumpFrame, read_dump, write_data_file, write_dump
-from vibroseg.initial import box_for, make_initial_state
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import box_for, make_initial_state
+from vibroseg.scene.model import Scene
 from vibroseg.studies.collision import collision
 
 

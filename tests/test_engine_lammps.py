@@ -13,9 +13,9 @@ import pytest
 from vibroseg.constants import GRAVITY, SAMPLES_FILE, TRAJECTORY_COLUMNS, WALL_FLOOR
 from vibroseg.engine.stability import limits
 from vibroseg.errors import RunIncompleteError, UnstableRunError
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 pytestmark = pytest.mark.engine
 

@@ -11,7 +11,8 @@ import pytest
 
 from vibroseg.engine.decks import jinja_environment
 from vibroseg.engine.lammps_deck import render_lammps
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 GOLDEN = Path(__file__).parent / "golden"
 CASES = {

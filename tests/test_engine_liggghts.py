@@ -13,9 +13,9 @@ from vibroseg.constants import DECK_FILE, GRAVITY, WALL_FLOOR
 from vibroseg.engine.liggghts import LiggghtsEngine, LiggghtsProcess
 from vibroseg.engine.liggghts_deck import render_liggghts
 from vibroseg.errors import ConfigError, EngineError, EngineNotFoundError, UnstableRunError
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.studies.collision import PAIR_TYPES, restitution
 
 needs_liggghts = pytest.mark.skipif(

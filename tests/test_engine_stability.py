@@ -21,7 +21,7 @@ from vibroseg.engine.stability import (
     speed_limit,
 )
 from vibroseg.errors import UnstableRunError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 M = 2.0  # total bed mass [kg]; the checks scale with it
 
@@ -131,7 +131,7 @@ def test_a_pinched_disc_is_a_runaway_only_under_a_light_intruder():
 
 
 def test_the_limits_are_what_the_checks_apply():
-    # meta.json records them (vibroseg.run): each must be the value the checks use
+    # meta.json records them (vibroseg.run.execute): each must be the value the checks use
     scene = Scene.preset("paper").with_overrides({"particles.density_large": 7500.0})
     lim = limits(scene)
     p = scene.particles

@@ -19,10 +19,10 @@ from vibroseg.analysis.stress import contact_sample_index
 from vibroseg.engine.lammps_deck import render_lammps
 from vibroseg.engine.liggghts_deck import check_representable
 from vibroseg.errors import AnalysisError, ConfigError
-from vibroseg.fitting.intervals import long_run_se
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import AVERAGE_KEY, RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
+from vibroseg.stats import long_run_se
 
 KEY = "numerics.stress_average_every"
 

@@ -1,4 +1,4 @@
-"""vibroseg.estimate: the time a command announces before it starts, and its one source."""
+"""vibroseg.run.estimate: the time a command announces before it starts, and its one source."""
 
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from vibroseg import estimate
+from vibroseg.campaign import estimate as sweep_estimate
 from vibroseg.campaign.spec import CampaignSpec
-from vibroseg.scene import Scene
+from vibroseg.run import estimate
+from vibroseg.scene.model import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 VIBROSEG = [sys.executable, "-m", "vibroseg"]
@@ -68,8 +69,8 @@ def test_cost_scales_with_particles_and_workers():
     big = paper.with_overrides({"particles.n_small": 3000, "geometry.width": 2.0})
     assert estimate.run_seconds(big) / estimate.run_seconds(paper) == pytest.approx(3001 / 301)
     spec = CampaignSpec(k=(4.0, 6.0), seeds=(1, 2, 3), workers=2)
-    assert len(estimate.sweep_scenes(spec, paper)) == 6
-    assert estimate.sweep_seconds(spec, paper) == pytest.approx(3 * estimate.run_seconds(paper))
+    assert len(sweep_estimate.sweep_scenes(spec, paper)) == 6
+    assert sweep_estimate.sweep_seconds(spec, paper) == pytest.approx(3 * estimate.run_seconds(paper))
 
 
 def test_format_duration():
@@ -112,9 +113,9 @@ def test_sweep_announces_and_a_short_one_does_not(tmp_path):
 def test_a_directory_without_a_campaign_has_every_run_to_do(tmp_path):
     paper = Scene.preset("paper")
     spec = CampaignSpec(k=(4.0, 6.0), seeds=(1, 2, 3), workers=2)
-    plan = estimate.sweep_plan(tmp_path / "none", spec, paper)
+    plan = sweep_estimate.sweep_plan(tmp_path / "none", spec, paper)
     assert (plan.n_runs, plan.n_todo, plan.tasks) == (6, 6, None)
-    assert plan.seconds == pytest.approx(estimate.sweep_seconds(spec, paper))
+    assert plan.seconds == pytest.approx(sweep_estimate.sweep_seconds(spec, paper))
     assert plan.steps == 6 * estimate.run_steps(paper)
     assert plan.what() == "this sweep (6 of 6 runs to do, on 2 workers)"
 
@@ -124,7 +125,7 @@ def test_a_fresh_sweep_prices_each_axis_value_at_its_own_steps(tmp_path):
     2e-5 s, and the estimate adds the two, not twice the base scene."""
     scene = Scene.preset("tiny").with_overrides({"numerics.check_timestep": False})
     spec = CampaignSpec(k=(3.0,), vary={"numerics.timestep": (2e-5, 4e-4)}, workers=1)
-    plan = estimate.sweep_plan(tmp_path / "none", spec, scene)
+    plan = sweep_estimate.sweep_plan(tmp_path / "none", spec, scene)
     at = [scene.with_overrides({"particles.size_ratio": 3.0, "numerics.timestep": dt})
           for dt in (2e-5, 4e-4)]  # fmt: skip
     assert (plan.n_runs, plan.n_todo) == (2, 2)
@@ -146,7 +147,7 @@ def test_a_resumed_sweep_counts_only_the_runs_still_to_do(tmp_path):
     assert first.returncode == 0, first.stderr
     scene = Scene.preset("tiny").with_overrides({"numerics.duration": 1.0})
     spec = CampaignSpec(k=(3.0, 3.5), seeds=(1,), workers=1)
-    plan = estimate.sweep_plan(out, spec, scene)
+    plan = sweep_estimate.sweep_plan(out, spec, scene)
     assert (plan.n_runs, plan.n_todo) == (2, 1)
     missing = scene.with_overrides({"particles.size_ratio": 3.5})
     assert plan.steps == estimate.run_steps(missing)
@@ -162,7 +163,7 @@ def test_a_resumed_sweep_counts_only_the_runs_still_to_do(tmp_path):
     assert "2 runs (2 complete); 1 executed, 1 already done" in second.stdout
     # a longer duration: both runs extended by 0.5 s of vibration, no settling again
     longer = scene.with_overrides({"numerics.duration": 1.5})
-    plan = estimate.sweep_plan(out, spec, longer)
+    plan = sweep_estimate.sweep_plan(out, spec, longer)
     assert (plan.n_runs, plan.n_todo) == (2, 2)
     assert set(plan.states.values()) == {"extend"}
     added = round(0.5 / scene.numerics.timestep)

@@ -15,14 +15,15 @@ import numpy as np
 import pytest
 from _faults import kill_after_checkpoint
 
-from vibroseg import extend as extend_mod
 from vibroseg.campaign.directory import run_state
 from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError
-from vibroseg.extend import extend_run
-from vibroseg.run import lineage, run_id, run_scene
+from vibroseg.run import extend as extend_mod
+from vibroseg.run.execute import lineage, run_id, run_scene
+from vibroseg.run.extend import extend_run
 from vibroseg.rundir import PENDING_FILE, RunDir, atomic_write_json
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 pytestmark = pytest.mark.engine
 

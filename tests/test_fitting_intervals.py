@@ -1,5 +1,5 @@
 """The package's one Student-t interval and Welch's interval of a difference
-(vibroseg.fitting.intervals), against scipy and hand values."""
+(vibroseg.stats), against scipy and hand values."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from vibroseg.fitting.intervals import diff_ci, mean_ci, per_k_mean
+from vibroseg.stats import diff_ci, mean_ci, per_k_mean
 
 
 def test_mean_ci_matches_student_t() -> None:

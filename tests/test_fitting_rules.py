@@ -23,7 +23,8 @@ from vibroseg.fitting.alpha import (
     _seed_replicates,
 )
 from vibroseg.fitting.calibration import LAMBDA_METHOD, calibrate_lambda, default_k_large
-from vibroseg.fitting.intervals import (
+from vibroseg.fitting.threshold import rise_threshold
+from vibroseg.stats import (
     autocorrelation_time,
     check_unique_runs,
     diff_ci,
@@ -36,7 +37,6 @@ from vibroseg.fitting.intervals import (
     stratified_indices,
     t_quantile,
 )
-from vibroseg.fitting.threshold import rise_threshold
 
 
 def test_rescaled_gives_each_group_its_unbiased_variance() -> None:

@@ -10,8 +10,8 @@ import pytest
 from vibroseg.analysis.stress import box_sums
 from vibroseg.constants import WALL_FLOOR
 from vibroseg.engine.lammps_deck import render_collision, render_lammps
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
 from vibroseg.studies.collision import PAIR_TYPES, restitution
 
 MU = 0.5

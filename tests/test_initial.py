@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from vibroseg.errors import ConfigError
-from vibroseg.initial import make_initial_state
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import make_initial_state
+from vibroseg.scene.model import Scene
 
 
 @pytest.mark.parametrize("k, side_walls", [(3.0, False), (8.0, False), (6.0, True)])

@@ -13,9 +13,9 @@ import pytest
 from vibroseg.campaign import read_summary
 from vibroseg.campaign.axes import apply, parse_vary, tag
 from vibroseg.errors import ConfigError
-from vibroseg.initial import make_initial_state
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import make_initial_state
+from vibroseg.scene.model import Scene
 
 VIBROSEG = [sys.executable, "-c", "from vibroseg.cli import main; main()"]
 TOP = {"particles.intruder_start": "top"}

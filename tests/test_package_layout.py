@@ -1,6 +1,7 @@
-"""The layout's rules, checked on the source: no import cycle, small modules, one
-importer of ``lammps`` and of ``click``, flags only in the CLI, nothing outside the
-package named (docs/architecture.md)."""
+"""The layout's rules, checked on the source: no import cycle, every import pointing down
+the pipeline's stages (folders included), small modules, one importer of ``lammps`` and
+of ``click``, flags only in the CLI, nothing outside the package named
+(docs/architecture.md)."""
 
 from __future__ import annotations
 
@@ -88,6 +89,80 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
         if node not in state and (found := visit(node)):
             return found
     return None
+
+
+#: The stages, lowest first: a module may import its own stage's modules and any lower
+#: stage's, never a later one (docs/architecture.md). A stage is a folder of the package
+#: or one of the ground floor's root modules.
+STAGES: tuple[tuple[str, ...], ...] = (
+    ("vibroseg", "constants", "errors", "storage", "progress", "paper", "records", "stats"),
+    ("scene",),
+    ("rundir",),
+    ("engine",),
+    ("analysis",),
+    ("fitting",),
+    ("viz",),
+    ("run",),
+    ("campaign",),
+    ("studies",),
+    ("cli",),
+    ("__main__",),
+)
+RANK = {unit: rank for rank, units in enumerate(STAGES) for unit in units}
+
+
+def _unit(module: str) -> str:
+    """The stage unit of a dotted module: its folder under the package, or its own name
+    for a root module (``vibroseg`` for the package itself)."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def _every_import(module: str, path: Path) -> set[str]:
+    """The package modules ``module`` imports anywhere (inside functions too: a lazy
+    import is still a dependency), except under ``if TYPE_CHECKING``."""
+    is_package = path.name == "__init__.py"
+    tree = _tree(path)
+    typing_only = {
+        id(n)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for child in node.body
+        for n in ast.walk(child)
+    }
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom) and id(node) not in typing_only:
+            found.update(n for n in _imported(node, module, is_package) if n in MODULES)
+    found.discard(module)
+    return found
+
+
+def test_every_module_has_a_stage() -> None:
+    missing = sorted({_unit(m) for m in MODULES} - set(RANK))
+    assert not missing, f"units with no stage in STAGES: {missing}"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="engine/stop_rule.py still imports analysis.rise: the engines-by-capability "
+    "change moves the rule to the run stage and hands it to the engine",
+)
+def test_imports_point_down_the_stages() -> None:
+    """No stage imports a later one, and two stages never import each other: the
+    folder-level graph has no loop."""
+    upward = sorted(
+        f"{module} ({_unit(module)}) imports {target} ({_unit(target)})"
+        for module, path in MODULES.items()
+        for target in _every_import(module, path)
+        if RANK.get(_unit(target), -1) > RANK.get(_unit(module), -1)
+    )
+    assert not upward, "imports up the stages:\n" + "\n".join(upward)
+
+
+def test_the_stage_check_finds_an_upward_import() -> None:
+    assert RANK[_unit("vibroseg.engine.stop_rule")] < RANK[_unit("vibroseg.analysis.rise")]
+    assert RANK[_unit("vibroseg.stats")] < RANK[_unit("vibroseg.fitting.alpha")]
 
 
 def _all_imports(path: Path) -> set[str]:

@@ -13,7 +13,7 @@ from vibroseg import paper
 from vibroseg.paper import EQ12 as PAPER_EQ12
 from vibroseg.paper import TABLE2 as PAPER_TABLE2
 from vibroseg.paper import eq12
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 
 def _reference(shared_dir: Path, name: str) -> pd.DataFrame:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from vibroseg.run import run_scene
-from vibroseg.scene import Scene
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
 
 pytestmark = [pytest.mark.engine, pytest.mark.slow]
 

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from vibroseg.campaign import load_campaign
-from vibroseg.fitting.intervals import mean_ci
+from vibroseg.stats import mean_ci
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
 

@@ -7,7 +7,8 @@ import math
 import pytest
 
 from vibroseg.errors import ConfigError
-from vibroseg.scene import Scene, parse_assignment
+from vibroseg.scene.io import parse_assignment
+from vibroseg.scene.model import Scene
 
 
 def test_defaults_are_table1_mapped_as_physics_md():

@@ -20,10 +20,10 @@ from vibroseg.constants import TRAJECTORY_COLUMNS
 from vibroseg.engine import get_engine
 from vibroseg.engine import stop_rule as sr
 from vibroseg.errors import ConfigError
-from vibroseg.extend import extend_run
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
+from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir, SampleRecorder
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 PERIOD = 1 / 29.85
 D_SMALL = 0.01

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from vibroseg.errors import ConfigError
-from vibroseg.initial import box_for
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import box_for
+from vibroseg.scene.model import Scene
 from vibroseg.studies.collision import PAIR_TYPES, collision, restitution
 
 pytestmark = pytest.mark.engine

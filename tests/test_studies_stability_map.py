@@ -12,12 +12,12 @@ import math
 
 import pytest
 
-from vibroseg import campaigns
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.constants import META_FILE, SAMPLES_FILE
 from vibroseg.errors import ConfigError, RunIncompleteError, UnstableRunError
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.studies.stability_map import (
     BEYOND_VERLET,
     RESOLVED,

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vibroseg import campaigns
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.errors import ConfigError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.studies.tradeoff import (
     REFERENCE,
     TradeoffSpec,

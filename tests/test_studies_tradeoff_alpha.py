@@ -10,12 +10,12 @@ import math
 import numpy as np
 import pytest
 
-from vibroseg import campaigns
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.errors import ConfigError
-from vibroseg.fitting.intervals import diff_ci, ratio_of_independent_means_ci
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
+from vibroseg.stats import diff_ci, ratio_of_independent_means_ci
 from vibroseg.studies.tradeoff import (
     REFERENCE,
     TradeoffSpec,

@@ -14,9 +14,9 @@ import pandas as pd
 import pytest
 
 from vibroseg.cli import main
-from vibroseg.plot_bed import FRAME_PX
 from vibroseg.rundir import RunDir
 from vibroseg.viz.animate import animate_run, snapshot_run
+from vibroseg.viz.bed import FRAME_PX
 from vibroseg.viz.fields import fields_run
 
 pytestmark = pytest.mark.engine

@@ -18,9 +18,9 @@ from vibroseg.constants import DUMP_FILE
 from vibroseg.engine.lammps_deck import render_lammps
 from vibroseg.engine.liggghts_deck import render_liggghts
 from vibroseg.errors import ConfigError
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.viz.animate import snapshot_run
 from vibroseg.viz.export import export_run
 

@@ -30,7 +30,7 @@ from vibroseg.constants import (
     TRAJECTORY_FILE,
 )
 from vibroseg.errors import AnalysisError, ConfigError, RunIncompleteError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 __all__ = [
@@ -322,7 +322,7 @@ class RunDir:
 
     Parameters
     ----------
-    path : directory written by :func:`vibroseg.run.run_scene`.
+    path : directory written by :func:`vibroseg.run.execute.run_scene`.
     require_complete : refuse (``RunIncompleteError``) a run whose status is not
         ``complete``: a killed, unstable or failed run is never read as a result.
     """

@@ -38,14 +38,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from vibroseg import campaigns
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.campaign import Campaign, load_campaign
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.maps import map_name
 from vibroseg.constants import SAMPLES_FILE, TRAJECTORY_FILE
-from vibroseg.fitting.intervals import diff_ci, mean_ci
-from vibroseg.initial import make_initial_state
-from vibroseg.scene import Scene
+from vibroseg.stats import diff_ci, mean_ci
+from vibroseg.scene.initial import make_initial_state
+from vibroseg.scene.model import Scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from study_text import LITERATURE, headline, readme  # noqa: E402
@@ -268,7 +268,7 @@ def sink_cells(cs: list[dict], camp: Campaign, df: pd.DataFrame, axis: str) -> N
 
 
 def placed_height(scene: Scene, k: float) -> float:
-    """The intruder's height as placed (vibroseg.initial; the lattice rows do not depend
+    """The intruder's height as placed (vibroseg.scene.initial; the lattice rows do not depend
     on the seed or the intruder's density)."""
     return float(make_initial_state(scene.with_overrides({"particles.size_ratio": k})).y[0])
 

@@ -621,7 +621,7 @@ def readme(ctx: dict) -> str:
         f"# Study: {title}",
         "",
         f"Written by `{ctx['cost'].get('command', 'docs/results/study.py ' + name)}` from the "
-        f"campaign `vibroseg/campaigns/{name}.toml` (copied here as `{name}.toml`; its "
+        f"campaign `vibroseg/campaign/packaged/{name}.toml` (copied here as `{name}.toml`; its "
         "comments say why each setting); every number below comes from `summary.csv` "
         "(one row per run), `cells.csv` (one row per cell) and `cost.json`.",
         "",
@@ -642,7 +642,7 @@ def readme(ctx: dict) -> str:
         "5 % of the run after the start-up transient, h_end the median over the last 20 % "
         '(docs/conventions.md, "Rise speed"); the climb is h_end − h_start. Intervals are '
         "95 % Student-t intervals of the mean over seeds "
-        "(vibroseg.fitting.intervals.mean_ci), so they carry the seed-to-seed scatter; U "
+        "(vibroseg.stats.mean_ci), so they carry the seed-to-seed scatter; U "
         "is averaged over every run with a fitted speed, whether or not its own rise test "
         "passed (*rose*: the climb reached one small diameter and U exceeded 2 of its own "
         "standard errors, a test that rarely passes because the fitted speed scatters far "

@@ -9,7 +9,7 @@ results.
     res = analyze("runs/k6", AnalysisOptions(streaming="pooled"))
     res.profile  # DataFrame (profile.csv)
     res.forces   # dict (forces.json)
-    res.write()  # profile.csv, forces.json, profile.png into the run directory
+    res.write()  # profile.csv and forces.json into the run directory
 
 The analysis never knows which engine wrote the run directory.
 """

@@ -22,7 +22,7 @@ From these, over the blocks of the force window:
   length, not in its gradient to first order;
 - P = (sigma_xx + sigma_yy) / 2 per block and slab, the least-squares gradient over the
   band of the snapshot analysis (``vibroseg.analysis.forces.band_slopes``) per block, and
-  the mean with its long-run standard error (``vibroseg.fitting.intervals.long_run_se``);
+  the mean with its long-run standard error (``vibroseg.stats.long_run_se``);
 - the control-variate version with the sum-rule variate -d/dy[sigma_yy - (g m_above -
   D_above)/W] from the same blocks, used (as in the snapshot analysis) only when the band
   lies above the floor's highest position.

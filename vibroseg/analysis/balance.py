@@ -24,7 +24,7 @@ Physics (docs/analysis.md, "Momentum balance"):
   The estimator is dp/dy_cv = mean_c [P'_c - beta . cv_c], beta the least-squares
   coefficients of P'_c on cv_c within the run's window; its error is the long-run
   standard error of the residual series times the factor for the coefficients fitted in
-  the same cycles (:func:`vibroseg.fitting.intervals.fitted_variates_factor`).
+  the same cycles (:func:`vibroseg.stats.fitted_variates_factor`).
 
 The damping force is recomputed from the samples (positions, velocities, contact
 forces): the sampled velocity is the end-of-step one, LAMMPS uses the half-step one,
@@ -45,7 +45,7 @@ from vibroseg.analysis.profile import CycleBlocks, per_cycle_means
 from vibroseg.analysis.slabs import SlabGrid, fraction_of_slab_below
 from vibroseg.analysis.stress import contact_sample_index
 from vibroseg.constants import WALL_FLOOR
-from vibroseg.fitting.intervals import FITTED_VARIATES, LONG_RUN_SE, fitted_variates_factor
+from vibroseg.stats import FITTED_VARIATES, LONG_RUN_SE, fitted_variates_factor
 
 Array = NDArray[np.float64]
 

@@ -7,7 +7,7 @@ run and frozen options, returning frozen results; no hidden state.
     result = analyze("runs/k6", AnalysisOptions(slab_height=0.01))
     result.profile      # pandas DataFrame, one row per slab (profile.csv)
     result.forces       # dict (forces.json)
-    result.write()      # profile.csv, forces.json, profile.png, atomically
+    result.write()      # profile.csv and forces.json, atomically
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import plot
 from vibroseg.analysis import averaged as av
 from vibroseg.analysis import balance as bz
 from vibroseg.analysis import estimates as ez
@@ -39,11 +38,11 @@ from vibroseg.analysis.steady import (
     whole_cycles,
 )
 from vibroseg.analysis.stress import SlabSums, slab_sums
-from vibroseg.constants import GRAVITY, KIND_LARGE, PROFILE_FIGURE
+from vibroseg.constants import GRAVITY, KIND_LARGE
 from vibroseg.errors import AnalysisError, ConfigError
-from vibroseg.fitting.intervals import LONG_RUN_SE
 from vibroseg.paper import CD_FROUDE_EXPONENT, FROUDE_RANGE, LAMBDA
 from vibroseg.rundir import RunDir
+from vibroseg.stats import LONG_RUN_SE
 
 #: Version of the forces.json / profile.csv layout.
 ANALYSIS_SCHEMA = 1
@@ -176,9 +175,10 @@ class Analysis:
     def status(self) -> str:
         return self.forces["status"]
 
-    def write(self, out: str | Path | None = None, *, figure: bool = True) -> Path:
-        """Write profile.csv, forces.json and (``figure``) profile.png into ``out``
-        (default: the run directory), each atomically (temporary file + rename)."""
+    def write(self, out: str | Path | None = None) -> Path:
+        """Write profile.csv and forces.json into ``out`` (default: the run directory),
+        each atomically (temporary file + rename); return ``out``. The profile figure is
+        the picture stage's (:func:`vibroseg.viz.figures.save_profile`)."""
         out = Path(out) if out is not None else self.run.path
         buf = io.StringIO()
         buf.write(
@@ -187,11 +187,6 @@ class Analysis:
         )
         self.profile.to_csv(buf, index=False, float_format="%.9g")
         self.run.write_analysis(buf.getvalue(), self.forces, out)
-        if not figure:
-            return out
-        k = self.forces.get("k")
-        title = f"{self.run.path.name}: k = {k}, {self.forces['streaming_mean']} streaming"
-        plot.save(plot.profile_figure(self.profile, self.forces, title=title), out / PROFILE_FIGURE)
         return out
 
 

@@ -3,7 +3,7 @@ the intruder's height, the pressure and hydrostatic gradients at it, and the
 control-variate gradient; and the equilibrium coefficient alpha_eq on the plateau.
 
 Every error is the long-run standard error of a per-cycle series
-(:data:`vibroseg.fitting.intervals.LONG_RUN_SE`); see docs/analysis.md.
+(:data:`vibroseg.stats.LONG_RUN_SE`); see docs/analysis.md.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ Conventions (docs/analysis.md, "Forces"):
   in the force window (default W = D/2 + d: the intruder's own vertical extent,
   over which Eq. 6 integrates the pressure, plus its first shell of small discs).
   The slope is fitted to each cycle block; its mean is reported, with the standard
-  error of that mean under autocorrelation (:data:`vibroseg.fitting.intervals.LONG_RUN_SE`:
+  error of that mean under autocorrelation (:data:`vibroseg.stats.LONG_RUN_SE`:
   the bed lands once every three floor periods, so consecutive cycles are correlated)
   and the series' autocorrelation time tau.
 - F_p = (pi/4) D^2 dpdy with the intruder DIAMETER D (Eq. 6 says "radius", but pi/4 d^2
@@ -33,8 +33,8 @@ from vibroseg.analysis.drag import drag_coefficient, drag_force, froude_number
 from vibroseg.analysis.profile import CycleBlocks
 from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.errors import AnalysisError
-from vibroseg.fitting.intervals import long_run_se
 from vibroseg.paper import FROUDE_RANGE
+from vibroseg.stats import long_run_se
 
 #: |dpdy| must exceed this many standard errors for alpha to be defined.
 SIGNIFICANCE = 2.0

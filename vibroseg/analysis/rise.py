@@ -37,8 +37,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from vibroseg.analysis.steady import cycle_means, cycle_of_samples
-from vibroseg.fitting.intervals import long_run_se
-from vibroseg.scene import STOP_RULES, Scene
+from vibroseg.scene.model import Scene
+from vibroseg.scene.sections import STOP_RULES
+from vibroseg.stats import long_run_se
 
 SKIP_CYCLES = 2
 START_FRACTION = 0.05
@@ -143,7 +144,7 @@ def slope_with_error(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
     An intruder's cycle-mean height is a drift plus a random walk (its residuals
     about a line are far from independent), so the error comes from the increments:
-    the long-run variance of dy per cycle (:func:`~vibroseg.fitting.intervals.long_run_se`)
+    the long-run variance of dy per cycle (:func:`~vibroseg.stats.long_run_se`)
     gives the error of their mean, and the OLS slope of a random walk has
     :data:`RANDOM_WALK_SLOPE_FACTOR` times its variance.
     """

@@ -36,7 +36,8 @@ from typing import Any
 
 from vibroseg.constants import GRAVITY
 from vibroseg.errors import ConfigError
-from vibroseg.scene import SECTIONS, Scene
+from vibroseg.scene.model import Scene
+from vibroseg.scene.sections import SECTIONS
 
 VARY_HELP = (
     "vary takes 'SECTION.KEY=V1,V2,...' or 'SECTION.KEY=START:STOP[:STEP]' "

@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from vibroseg import plot, plot_bed
 from vibroseg.campaign.directory import Campaign
 from vibroseg.errors import VibrosegError
+from vibroseg.viz import bed as plot_bed
+from vibroseg.viz import figures as plot
 from vibroseg.viz.animate import animate_run, snapshot_run
 from vibroseg.viz.fields import compute_fields
 

@@ -40,7 +40,7 @@ from vibroseg.constants import (
 )
 from vibroseg.errors import ConfigError, VibrosegError
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json, atomic_write_text, jsonable
 
 CAMPAIGN_SCHEMA = 1

@@ -38,7 +38,8 @@ from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError, VibrosegError
 from vibroseg.progress import campaign_bar
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
+from vibroseg.viz.figures import save_profile
 
 
 # ----------------------------------------------------------------- workers
@@ -70,7 +71,9 @@ def probe_engine(engine: str) -> dict[str, Any]:
 def default_analyze(run_dir: Path, options: dict[str, Any]) -> None:
     """Write ``run_dir/forces.json`` with the project's analysis (``vibroseg analyze``)."""
     opts = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items()}
-    analyze(run_dir, AnalysisOptions(**opts)).write()
+    analysis = analyze(run_dir, AnalysisOptions(**opts))
+    analysis.write()
+    save_profile(analysis)
 
 
 def execute_task(

@@ -14,12 +14,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import paper, plot
+from vibroseg import paper
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.spec import ROLE_SWEEP
 from vibroseg.errors import FitError
 from vibroseg.fitting import alpha_per_k, calibrate_lambda, fit_alpha, rise_threshold
 from vibroseg.fitting.alpha import PER_K_METHOD
+from vibroseg.viz import figures as plot
 
 #: Fewer k values with a fitted alpha than this cannot be fitted.
 MIN_FIT_K = 3

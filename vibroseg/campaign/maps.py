@@ -1,6 +1,6 @@
 """Segregation maps: one quantity over two of a campaign's axes (k or any varied key),
 each cell the mean over its seeds with a Student-t interval
-(:func:`vibroseg.fitting.intervals.mean_ci`), its seed counts and the fraction of
+(:func:`vibroseg.stats.mean_ci`), its seed counts and the fraction of
 seeds whose intruder rose; written as ``map-<x>-<y>-<z>.csv`` and ``.png``.
 
 The rise/no-rise boundary is drawn between neighbouring cells on either side of a
@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import plot_map
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.spec import ROLE_SWEEP
 from vibroseg.constants import GRAVITY
 from vibroseg.errors import ConfigError
-from vibroseg.fitting.intervals import mean_ci
-from vibroseg.plot import save
+from vibroseg.stats import mean_ci
+from vibroseg.viz import figures
+from vibroseg.viz.figures import save
 
 #: z choice -> (what it is, unit)
 Z_CHOICES = {
@@ -143,7 +143,7 @@ def write_map(
     table.rename(columns={"x": x, "y": y}).to_csv(buf, index=False, float_format="%.6g")
     csv_path = camp.write_text(f"{stem}.csv", buf.getvalue())
     what, unit = Z_CHOICES[z]
-    fig = plot_map.map_figure(
+    fig = figures.map_figure(
         table, x_label=x, y_label=y, z_label=f"{what} [{unit}]", confidence=confidence
     )
     png = save(fig, camp.path / f"{stem}.png", tight=True)

@@ -1,7 +1,7 @@
 """``report.md``: one Markdown page for a campaign, with its figures, tables,
 conventions (read from the runs' meta.json and forces.json), engine version and
 run counts with the reasons of the failures; and the campaign's figures, from the
-data gathered here and drawn by :mod:`vibroseg.plot`."""
+data gathered here and drawn by :mod:`vibroseg.viz.figures`."""
 
 from __future__ import annotations
 
@@ -13,14 +13,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import paper, plot
+from vibroseg import paper
 from vibroseg.analysis.rise import height_cycle_means
 from vibroseg.campaign.bed_section import bed_section
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.maps import report_maps
 from vibroseg.constants import STATUS_COMPLETE
-from vibroseg.fitting.intervals import per_k_mean
 from vibroseg.rundir import RunDir
+from vibroseg.stats import per_k_mean
+from vibroseg.viz import figures as plot
 
 REPORT_FILE = Campaign.REPORT_FILE
 #: The k whose run Fig. 4 shows when present (the paper's choice) [-].

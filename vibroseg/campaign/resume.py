@@ -4,9 +4,9 @@
   that committed a checkpoint is continued from it (``resume``); without one it is
   redone (``run``).
 - A planned run whose directory does not exist yet, when the campaign holds a
-  complete run of the same lineage (:func:`vibroseg.run.lineage`: the same scene,
+  complete run of the same lineage (:func:`vibroseg.run.execute.lineage`: the same scene,
   deck and engine but for ``numerics.duration``) that is shorter, is that run
-  extended (:func:`vibroseg.extend.extend_run`) and its directory renamed to the
+  extended (:func:`vibroseg.run.extend.extend_run`) and its directory renamed to the
   planned one (``extend``). So lengthening a campaign's duration costs only the
   extra simulated time. A planned run shorter than an existing one is run afresh.
 
@@ -24,10 +24,10 @@ from vibroseg.campaign.directory import Campaign, run_state
 from vibroseg.campaign.spec import RunTask
 from vibroseg.constants import STATUS_COMPLETE
 from vibroseg.engine.restart import FINAL_STEM, restart_paths
-from vibroseg.extend import extend_run
-from vibroseg.run import lineage, run_scene
+from vibroseg.run.execute import lineage, run_scene
+from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 #: Engines whose runs can be resumed and extended.
 RESTARTABLE_ENGINES = ("lammps",)

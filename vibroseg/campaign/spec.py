@@ -12,14 +12,15 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from vibroseg import campaigns
 from vibroseg.campaign import axes as _axes
+from vibroseg.campaign import packaged as campaigns
 from vibroseg.campaign.cluster import JOBQUEUE_EXECUTORS, check_cluster_options
 from vibroseg.constants import ENGINES
 from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError
-from vibroseg.run import run_id
-from vibroseg.scene import Scene, load_toml
+from vibroseg.run.execute import run_id
+from vibroseg.scene.io import load_toml
+from vibroseg.scene.model import Scene
 
 EXECUTORS = ("local", "dask", *JOBQUEUE_EXECUTORS)
 #: Times a run whose worker process died is run again before it is recorded as
@@ -336,7 +337,7 @@ def plan_runs(
     vary: Mapping[str, Sequence[Any]] | None = None,
 ) -> list[RunTask]:
     """One task per (k, axis values, seed): the scene with that size ratio, those
-    values (:func:`.axes.apply`) and seed, its run id (:func:`vibroseg.run.run_id`:
+    values (:func:`.axes.apply`) and seed, its run id (:func:`vibroseg.run.execute.run_id`:
     scene, rendered deck, engine version) and its directory name
     ``k<k>[-<axis values>]-s<seed>-<id>`` (:func:`.axes.tag`)."""
     eng = get_engine(engine)

@@ -27,7 +27,7 @@ from vibroseg.constants import (
     STATUS_UNSTABLE,
 )
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Schedule
+from vibroseg.scene.schedule import Schedule
 
 STATUS_QUEUED = "queued"
 #: The statuses ``vibroseg status`` counts, in the order it prints them.

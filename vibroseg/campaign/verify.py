@@ -18,7 +18,7 @@ from vibroseg.campaign.executor import sweep
 from vibroseg.campaign.fit import complete_runs, fit_record, net_force, run_forces
 from vibroseg.campaign.spec import ROLE_VERIFY
 from vibroseg.fitting import alpha_per_k, predict_alpha
-from vibroseg.fitting.intervals import per_k_mean
+from vibroseg.stats import per_k_mean
 
 VERIFY_CSV, VERIFY_MD = Campaign.VERIFY_CSV, Campaign.VERIFY_MD
 

@@ -140,7 +140,11 @@ def analyze_command(
         froude_range=froude_range,
     )
     analysis = analyze(run_dir, options)
-    analysis.write(figure=not no_figure)
+    analysis.write()
+    if not no_figure:
+        from vibroseg.viz.figures import save_profile
+
+        save_profile(analysis)
     f = analysis.forces
     result({"run": str(run_dir), "forces": f}, as_json=as_json)
     win = f["force_window"]

@@ -12,7 +12,7 @@ from vibroseg.cli import options as opt
 def campaigns_command(show_path: bool) -> None:
     """List the packaged campaigns (give one to --campaign by its name) with the
     first line of each file's description."""
-    from vibroseg import campaigns
+    from vibroseg.campaign import packaged as campaigns
 
     names = campaigns.names()
     width = max(map(len, names), default=0)

@@ -38,7 +38,7 @@ def extend_command(run: Path, duration: float, as_json: bool, no_progress: bool)
     Killed part way, the run is left as it was (docs/long-runs.md).
     """
     json_mode(as_json)
-    from vibroseg.extend import extend_run
+    from vibroseg.run.extend import extend_run
 
     rd = extend_run(run, duration, progress=progress_enabled(no_progress))
     m = rd.meta

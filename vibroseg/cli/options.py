@@ -3,7 +3,7 @@ library parameter.
 
 Flag names, types, choices and defaults are defined here and nowhere else in the
 CLI; choices and defaults come from the library's own constants (the presets
-from :mod:`vibroseg.scene`, the engines from :data:`vibroseg.constants.ENGINES`,
+from :mod:`vibroseg.scene.model`, the engines from :data:`vibroseg.constants.ENGINES`,
 the executors and the k step from :mod:`vibroseg.campaign`). A command's help
 text may be given per command (``out(help=...)``) where the same flag means a
 different folder.
@@ -29,7 +29,8 @@ from vibroseg.campaign.spec import DEFAULT_RETRIES
 from vibroseg.cli import CONTEXT_SETTINGS
 from vibroseg.constants import ENGINES
 from vibroseg.errors import VibrosegError
-from vibroseg.scene import PRESETS, Scene, load_toml, parse_assignment
+from vibroseg.scene.io import PRESETS, load_toml, parse_assignment
+from vibroseg.scene.model import Scene
 
 Decorator = Callable[[Callable[..., Any]], Callable[..., Any]]
 
@@ -357,7 +358,7 @@ def campaign_file(default: str | None = None, help: str = "Campaign file.") -> D
 
 
 def _find_campaign(_ctx: click.Context, _param: click.Parameter, value: str | None) -> Path | None:
-    from vibroseg import campaigns
+    from vibroseg.campaign import packaged as campaigns
 
     return None if value is None else campaigns.find(value)
 

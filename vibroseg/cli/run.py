@@ -51,8 +51,8 @@ def run_command(
     if force_timestep:
         assignments = (*assignments, "numerics.check_timestep=false")
     scene = opt.build_scene(preset, scene_file, assignments, k=k, seed=seed, duration=duration)
-    from vibroseg.estimate import announcement, run_seconds, run_steps
-    from vibroseg.run import run_scene
+    from vibroseg.run.estimate import announcement, run_seconds, run_steps
+    from vibroseg.run.execute import run_scene
 
     notice = announcement(
         run_seconds(scene), f"this run ({run_steps(scene):,} steps)", scene.numerics.timestep
@@ -106,7 +106,7 @@ def render_command(k, seed, duration, preset, scene_file, assignments, engine, o
     from vibroseg.constants import DECK_FILE, INITIAL_DATA_FILE
     from vibroseg.engine import get_engine
     from vibroseg.engine.datafile import write_data_file
-    from vibroseg.initial import make_initial_state
+    from vibroseg.scene.initial import make_initial_state
 
     text = get_engine(engine).render(scene)
     state = make_initial_state(scene)

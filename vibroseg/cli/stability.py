@@ -8,7 +8,7 @@ import click
 
 from vibroseg.cli import options as opt
 
-#: the packaged campaign (vibroseg/campaigns/stability.toml), found by name
+#: the packaged campaign (vibroseg/campaign/packaged/stability.toml), found by name
 DEFAULT_CAMPAIGN = "stability"
 
 

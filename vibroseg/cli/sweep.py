@@ -83,7 +83,8 @@ def sweep_command(
         checkpoint_every=checkpoint_every,
     )
     scene = opt.build_scene(preset, scene_file or campaign_file, assignments)
-    from vibroseg.estimate import announcement, describe, sweep_plan
+    from vibroseg.campaign.estimate import sweep_plan
+    from vibroseg.run.estimate import announcement, describe
 
     plan = sweep_plan(out, spec, scene)  # only the runs the directory does not hold yet
     notice = announcement(plan.seconds, plan.what(), scene.numerics.timestep)
@@ -107,7 +108,7 @@ def _record(out, spec, scene, done, plan, wall: float) -> dict[str, Any]:
     """What ``--json`` prints: this sweep's runs (their summary.csv rows, in plan order),
     the run ids by status, the counts, the estimate it started with and its wall time."""
     from vibroseg.campaign import Campaign
-    from vibroseg.estimate import planned_tasks
+    from vibroseg.campaign.estimate import planned_tasks
 
     camp = Campaign(out)
     # by directory: read back from CSV, an id of digits only would be a number

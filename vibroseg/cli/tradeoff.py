@@ -9,7 +9,7 @@ import click
 from vibroseg.cli import options as opt
 from vibroseg.cli.output import progress_enabled
 
-#: the packaged campaign (vibroseg/campaigns/tradeoff.toml), found by name
+#: the packaged campaign (vibroseg/campaign/packaged/tradeoff.toml), found by name
 DEFAULT_CAMPAIGN = "tradeoff"
 
 

@@ -22,7 +22,7 @@ from vibroseg.constants import ENGINES
 from vibroseg.engine.datafile import DataFile
 from vibroseg.errors import ConfigError
 from vibroseg.rundir import SampleRecorder
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 #: Steps between stability checks while the bed settles (every engine).
 SETTLE_CHECK_STEPS = 5000

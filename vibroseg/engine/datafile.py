@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from vibroseg.constants import KIND_LARGE
-from vibroseg.initial import InitialState
+from vibroseg.scene.initial import InitialState
 
 #: Section headers of a data file.
 ATOMS_SECTION = "Atoms # sphere"

@@ -16,8 +16,8 @@ import jinja2
 
 from vibroseg import __version__
 from vibroseg.constants import DUMP_FILE, GRAVITY, INITIAL_DATA_FILE
-from vibroseg.initial import box_for
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import box_for
+from vibroseg.scene.model import Scene
 
 #: Neighbour-list skin as a fraction of the small diameter.
 SKIN_FRACTION = 0.2

@@ -33,7 +33,8 @@ from vibroseg.engine.restart import (
 )
 from vibroseg.errors import EngineError, EngineNotFoundError
 from vibroseg.rundir import atomic_write_text
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 #: Styles the decks need, by LAMMPS style category, checked by ``vibroseg doctor``.
 REQUIRED_STYLES = {

@@ -15,7 +15,8 @@ from typing import Any
 
 from vibroseg.constants import INITIAL_DATA_FILE
 from vibroseg.engine.decks import STAGE_MARK, jinja_environment, template_context
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,7 +26,8 @@ from vibroseg.engine.stability import check_sample
 from vibroseg.errors import EngineError, UnstableRunError
 from vibroseg.progress import SimProgress
 from vibroseg.rundir import PROGRESS_EVERY_S, SampleRecorder, write_progress
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 if TYPE_CHECKING:
     from vibroseg.engine.lammps import LammpsSession

@@ -2,7 +2,7 @@
 
 LIGGGHTS runs as a separate process on a deck rendered from the same scene and
 the same ``initial.data`` as LAMMPS; its snapshots (text dumps at the sample
-steps of :class:`vibroseg.scene.Schedule`) are converted into the same
+steps of :class:`vibroseg.scene.schedule.Schedule`) are converted into the same
 ``samples.npz`` and then deleted. How the scene maps onto LIGGGHTS, what is
 emulated and what is refused: ``docs/liggghts.md``.
 """
@@ -51,7 +51,8 @@ from vibroseg.errors import (
 )
 from vibroseg.progress import SimProgress
 from vibroseg.rundir import SampleRecorder, atomic_write_text
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 #: The executable Debian's package installs.
 EXECUTABLE = "liggghts"

@@ -16,8 +16,9 @@ from vibroseg.engine.base import SETTLE_CHECK_STEPS
 from vibroseg.engine.datafile import DataFile
 from vibroseg.engine.decks import STAGE_MARK, jinja_environment, num, template_context
 from vibroseg.errors import ConfigError
-from vibroseg.initial import Z_HALF, box_for
-from vibroseg.scene import Scene, Schedule
+from vibroseg.scene.initial import Z_HALF, box_for
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import Schedule
 
 #: The data file the deck reads: initial.data declaring a third (wall material) atom type.
 LIGGGHTS_DATA_FILE = "liggghts.data"

@@ -31,7 +31,7 @@ import numpy as np
 
 from vibroseg.constants import GRAVITY
 from vibroseg.errors import UnstableRunError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 #: Multiple of the largest physical speed scale a particle may reach.
 SPEED_LIMIT_FACTOR = 3.0

@@ -35,9 +35,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from vibroseg.analysis.rise import END_FRACTION, height_cycle_means, planned_cycles, rise_speed
-from vibroseg.fitting.intervals import autocorrelation_time
 from vibroseg.rundir import SampleRecorder
-from vibroseg.scene import STOP_RULES
+from vibroseg.scene.sections import STOP_RULES
+from vibroseg.stats import autocorrelation_time
 
 __all__ = [
     "STOP_RULES", "StopCheck", "check_times", "decide", "decide_rows", "heights", "record",

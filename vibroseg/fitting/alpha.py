@@ -32,7 +32,7 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from vibroseg.errors import FitError
-from vibroseg.fitting.intervals import (
+from vibroseg.stats import (
     Array,
     ResultMixin,
     as_vector,

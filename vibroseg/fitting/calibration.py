@@ -8,7 +8,7 @@ alpha = 1 over the runs at large k means sum G = sum (F_p - 10^lambda q), so
     10^lambda = sum (F_p - G) / sum q,
 
 a ratio of means in closed form: no root bracket that can close as seeds are added,
-and an exact Fieller interval (:func:`vibroseg.fitting.intervals.ratio_of_means_ci`).
+and an exact Fieller interval (:func:`vibroseg.stats.ratio_of_means_ci`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from vibroseg import paper
 from vibroseg.errors import FitError
-from vibroseg.fitting.intervals import ResultMixin, as_vector, ratio_of_means_ci
+from vibroseg.stats import ResultMixin, as_vector, ratio_of_means_ci
 
 LAMBDA_METHOD = (
     "closed form 10^lambda = sum(F_p - G) / sum |F_d(lambda = 0)| over the runs at "

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 from vibroseg import paper
 from vibroseg.analysis.drag import drag_coefficient
 from vibroseg.constants import GRAVITY
-from vibroseg.fitting.intervals import ResultMixin
+from vibroseg.stats import ResultMixin
 
 D_SMALL = paper.TABLE1["d_small"][0]
 RHO_SMALL = paper.TABLE1["density_small"][0]

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vibroseg.errors import FitError
-from vibroseg.fitting.intervals import (
+from vibroseg.stats import (
     BOOTSTRAP,
     Array,
     ResultMixin,

@@ -20,8 +20,8 @@ import numpy as np
 from vibroseg.engine import get_engine
 from vibroseg.engine.datafile import DataFile
 from vibroseg.errors import ConfigError, EngineError
-from vibroseg.initial import Z_HALF, Box, box_for
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import Z_HALF, Box, box_for
+from vibroseg.scene.model import Scene
 
 #: The pair types of the bed (the wall is the floor's material).
 PAIR_TYPES = ("small-small", "small-large", "small-wall", "large-wall")

@@ -15,17 +15,17 @@ from typing import Any
 
 import pandas as pd
 
-from vibroseg import plot
 from vibroseg.analysis import analyze
 from vibroseg.constants import ENGINES
 from vibroseg.errors import EngineError, UnstableRunError, VibrosegError
-from vibroseg.fitting.intervals import mean_ci
 from vibroseg.progress import campaign_bar
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
+from vibroseg.stats import mean_ci
 from vibroseg.storage import atomic_write_text
 from vibroseg.studies.collision import restitution
+from vibroseg.viz import figures as plot
 
 RUNS_FILE = "runs.csv"
 SUMMARY_FILE = "compare.csv"

@@ -33,14 +33,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import plot
 from vibroseg.constants import GRAVITY, STATUS_COMPLETE, STATUS_UNSTABLE
 from vibroseg.errors import ConfigError, UnstableRunError
-from vibroseg.run import run_scene
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene, load_toml
+from vibroseg.scene.io import load_toml
+from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json
 from vibroseg.studies.collision import restitution
+from vibroseg.viz import figures as plot
 
 #: Regimes predicted from the contact duration.
 RESOLVED, UNDER_RESOLVED, BEYOND_VERLET = "resolved", "under_resolved", "beyond_verlet"
@@ -111,7 +112,7 @@ class BedSpec:
 
 
 def load_stability_campaign(path: str | Path) -> list[BedSpec]:
-    """Read a stability map file (the packaged one is vibroseg/campaigns/stability.toml):
+    """Read a stability map file (the packaged one is vibroseg/campaign/packaged/stability.toml):
     one ``[[bed]]`` table per bed.
 
     Keys of a bed: ``name``, ``preset``, ``duration``, ``settle_time``,

@@ -1,6 +1,6 @@
 """Speed against accuracy: the numerical settings varied one at a time.
 
-A tradeoff study (the packaged one: vibroseg/campaigns/tradeoff.toml; docs/tradeoff.md)
+A tradeoff study (the packaged one: vibroseg/campaign/packaged/tradeoff.toml; docs/tradeoff.md)
 has a reference (the paper's settings) and a list of *settings*, each one change
 from it:
 
@@ -32,17 +32,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import plot
 from vibroseg.analysis import AnalysisOptions, analyze
 from vibroseg.analysis.estimates import rise_of
 from vibroseg.campaign import Campaign, CampaignSpec
 from vibroseg.campaign.executor import sweep
 from vibroseg.errors import ConfigError, VibrosegError
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene, load_toml
+from vibroseg.scene.io import load_toml
+from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json
 from vibroseg.studies import tradeoff_stats as ts
 from vibroseg.studies.tradeoff_stats import mean_comparison, pareto_front
+from vibroseg.viz import figures as plot
+from vibroseg.viz.figures import save_profile
 
 KINDS = ("reference", "scene", "analysis", "seeds")
 #: F_p, F_d0 = |F_d(lambda = 0)| and G = m g [N/m] come from forces.json; with the
@@ -387,7 +389,8 @@ def _reanalyse(out: Path, setting: Setting) -> None:
             source = RunDir(path)
             if t_max is not None:
                 source = source.write_truncated(target, t_max)
-            analyze(source, options).write(target)
+            analysis = analyze(source, options)
+            save_profile(analysis, analysis.write(target))
         except VibrosegError:
             continue  # the row shows no alpha for this run
 

@@ -10,7 +10,7 @@ rose included (also those whose own N is not positive), with its Fieller interva
 
 A setting s is compared with the reference r through the ratio
 alpha_s / alpha_r = (W_s / W_r) (mean N_r / mean N_s), whose Fieller interval for two
-independent samples (:func:`vibroseg.fitting.intervals.ratio_of_independent_means_ci`)
+independent samples (:func:`vibroseg.stats.ratio_of_independent_means_ci`)
 gives the relative error and its (asymmetric) interval; the difference
 alpha_s - alpha_r is the reference's alpha times the relative error, and its interval
 the reference's alpha times the relative error's (the reference alpha's own
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from vibroseg.fitting.alpha import alpha_per_k
-from vibroseg.fitting.intervals import diff_ci, mean_ci, ratio_of_independent_means_ci
+from vibroseg.stats import diff_ci, mean_ci, ratio_of_independent_means_ci
 
 #: Per-run columns derived from forces.json (runs.csv).
 FORCE_COLUMNS = ("W", "F_p", "F_d0", "G", "net", "alpha_run")

@@ -7,5 +7,5 @@ tools they already use (docs/visualisation.md).
   temperature and pressure over (x, y).
 
 Each reads the run only through :class:`vibroseg.rundir.RunDir`, refuses a run that is
-not complete, draws with :mod:`vibroseg.plot_bed` and writes every file atomically.
+not complete, draws with :mod:`vibroseg.viz.bed` and writes every file atomically.
 """

@@ -1,7 +1,7 @@
 """``vibroseg animate`` and ``vibroseg snapshot``: the bed as a video, and at chosen
 times side by side.
 
-Frames are drawn by :class:`vibroseg.plot_bed.BedMovie` (one figure, artists updated,
+Frames are drawn by :class:`vibroseg.viz.bed.BedMovie` (one figure, artists updated,
 Agg canvas to RGB) and encoded by ffmpeg through ``imageio-ffmpeg`` (its wheel carries
 ffmpeg): H.264 for ``.mp4``, a per-frame palette for ``.gif``. The encoder writes a
 temporary file beside ``out`` that is renamed onto it only when the last frame is in.
@@ -23,13 +23,13 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from vibroseg import plot
 from vibroseg.analysis.fields import particle_contact_stress
 from vibroseg.constants import KIND_LARGE
 from vibroseg.errors import ConfigError
-from vibroseg.plot_bed import COLOUR_MODES, BedMovie, Frame, snapshot_figure
 from vibroseg.rundir import RunDir
 from vibroseg.storage import atomic_path
+from vibroseg.viz import figures as plot
+from vibroseg.viz.bed import COLOUR_MODES, BedMovie, Frame, snapshot_figure
 from vibroseg.viz.common import Bed, check_out, open_run, samples_at, strided
 
 #: Video containers by suffix -> (ffmpeg codec, output pixel format, extra output args).

@@ -18,9 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vibroseg.errors import ConfigError, RunIncompleteError
-from vibroseg.initial import box_for
 from vibroseg.rundir import RunDir
-from vibroseg.scene import Scene
+from vibroseg.scene.initial import box_for
+from vibroseg.scene.model import Scene
 
 
 def open_run(run: RunDir | str | Path) -> RunDir:

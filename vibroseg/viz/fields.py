@@ -19,12 +19,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg import plot, plot_bed
 from vibroseg.analysis.fields import CellGrid, FieldMap, field_map, intruder_path
 from vibroseg.analysis.steady import Window, cycle_of_samples, steady_state, whole_cycles
 from vibroseg.errors import ConfigError
 from vibroseg.rundir import RunDir
 from vibroseg.storage import atomic_write_bytes, atomic_write_text
+from vibroseg.viz import bed as plot_bed
+from vibroseg.viz import figures as plot
 from vibroseg.viz.common import Bed, check_out, open_run
 
 #: The figure written into the run directory when no ``out`` is given.

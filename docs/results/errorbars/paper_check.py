@@ -40,7 +40,7 @@ from vibroseg.analysis import balance as bz
 from vibroseg.analysis.forces import band_mask, band_slopes
 from vibroseg.analysis.profile import per_cycle_means
 from vibroseg.analysis.steady import cycle_of_samples
-from vibroseg.fitting.intervals import fitted_variates_factor, long_run_se
+from vibroseg.stats import fitted_variates_factor, long_run_se
 from vibroseg.rundir import RunDir
 
 HERE = Path(__file__).resolve().parent
@@ -203,7 +203,7 @@ def batch_means_se(v: np.ndarray, n_batches: int = 8) -> float:
 
 def geyer_lags(v: np.ndarray) -> int:
     """How many autocorrelation lags (both sides, lag 0 once) Geyer's initial monotone
-    sequence of ``v`` sums (vibroseg.fitting.intervals.autocorrelation_time's rule)."""
+    sequence of ``v`` sums (vibroseg.stats.autocorrelation_time's rule)."""
     n = v.size
     d = v - v.mean()
     f = np.fft.rfft(d, 2 * n)

@@ -18,8 +18,8 @@ import numpy as np
 
 from vibroseg import __version__
 from vibroseg.campaign import Campaign
+from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
-from vibroseg.run import run_scene
 
 HERE = Path(__file__).resolve().parent
 

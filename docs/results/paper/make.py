@@ -32,6 +32,7 @@ from vibroseg.campaign.report import CLIMBED_HEADER, CLIMBED_LEGEND, ROSE_LEGEND
 from vibroseg.fitting import fit_alpha
 from vibroseg.fitting.paper_reading import alpha_paper_reading
 from vibroseg.rundir import RunDir
+from vibroseg.viz.figures import save_profile
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
@@ -40,7 +41,8 @@ SUMMARY_COLUMNS = ["run_id", "role", "k", "seed", "status", "rise_status", "U", 
 
 
 def _analyse(path: str) -> str:
-    analyze(path, AnalysisOptions()).write()
+    analysis = analyze(path, AnalysisOptions())
+    save_profile(analysis, analysis.write())
     return path
 
 

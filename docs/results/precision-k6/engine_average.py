@@ -50,7 +50,7 @@ from vibroseg.analysis.profile import cycle_blocks, per_cycle_means
 from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.analysis.steady import Window, cycle_of_samples
 from vibroseg.analysis.stress import _tensor, contact_sample_index, slab_sums
-from vibroseg.fitting.intervals import long_run_se
+from vibroseg.stats import long_run_se
 from vibroseg.rundir import RunDir
 
 OUT = Path(__file__).resolve().parent

@@ -2,9 +2,11 @@
 settings of launch.toml, with the same sweep() call and arguments run_study makes, while
 the first process still runs the reference, so that both finish before 00:30 UTC."""
 from pathlib import Path
+
 from vibroseg.campaign import CampaignSpec
 from vibroseg.campaign.executor import sweep
-from vibroseg.studies.tradeoff import load_tradeoff, SETTINGS_DIR
+from vibroseg.studies.tradeoff import SETTINGS_DIR, load_tradeoff
+
 if __name__ == "__main__":
     spec = load_tradeoff("launch.toml")
     out = Path("study")

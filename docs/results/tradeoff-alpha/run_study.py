@@ -4,7 +4,7 @@
         [STUDY_DIR] [--launch-dir DIR]
 
 Runs (resumably: finished runs are found by their run ids and kept) the study of
-``tradeoff_alpha.toml`` in this folder (a copy of vibroseg/campaigns/tradeoff_alpha.toml)
+``tradeoff_alpha.toml`` in this folder (a copy of vibroseg/campaign/packaged/tradeoff_alpha.toml)
 into STUDY_DIR (default /work/runs/tradeoff-alpha/study) with ``vibroseg.studies.tradeoff``,
 then writes into this folder:
 
@@ -39,12 +39,13 @@ import numpy as np
 import pandas as pd
 
 import vibroseg
-from vibroseg import plot
+from vibroseg.viz import figures as plot
 from vibroseg.analysis import analyze
 from vibroseg.campaign import Campaign
-from vibroseg.fitting.intervals import t_quantile
+from vibroseg.stats import t_quantile
 from vibroseg.rundir import RunDir
 from vibroseg.studies.tradeoff import (
+from vibroseg.viz.figures import save_profile
     REFERENCE,
     SETTINGS_DIR,
     load_tradeoff,
@@ -187,7 +188,8 @@ def main() -> None:
             for entry in camp.index.values():
                 path = camp.run_path(entry["dir"])
                 if (RunDir.read_meta(path) or {}).get("status") == "complete":
-                    analyze(RunDir(path)).write()
+                    analysis = analyze(RunDir(path))
+                    save_profile(analysis, analysis.write())
     result = run_study(spec, study, progress=False)  # truncations re-analysed, tables
     rows, table, rec = result["rows"], result["table"], result["recommendation"]
     write_results(spec, out, rows, table, rec)

@@ -1,5 +1,5 @@
 """Reading scene values: TOML files, ``section.key=value`` assignments, value types,
-and the named presets. No dependency on :class:`vibroseg.scene.Scene` itself, which
+and the named presets. No dependency on :class:`vibroseg.scene.model.Scene` itself, which
 builds on these (``Scene.preset``, ``Scene.from_toml``, ``Scene.with_overrides``)."""
 
 from __future__ import annotations

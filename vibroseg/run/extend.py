@@ -30,9 +30,10 @@ from vibroseg.constants import (
 from vibroseg.engine import EngineResult, get_engine
 from vibroseg.engine.restart import FINAL_STEM, read_point, restart_paths
 from vibroseg.errors import ConfigError
-from vibroseg.run import lineage, rise_record, run_id
+from vibroseg.run.execute import lineage, rise_record, run_id
 from vibroseg.rundir import PROGRESS_FILE, RunDir, SampleRecorder, commit_files
-from vibroseg.scene import Schedule
+from vibroseg.scene.schedule import Schedule
+from vibroseg.viz.figures import save_profile
 
 #: Suffix of the files an extension writes before it commits them.
 TEMP = ".extending"
@@ -133,7 +134,9 @@ def extend_run(
         remove=(FORCES_FILE, PROFILE_FILE, PROFILE_FIGURE),
     )
     (rd.path / PROGRESS_FILE).unlink(missing_ok=True)
-    analyze(rd.path, options).write()
+    analysis = analyze(rd.path, options)
+    analysis.write()
+    save_profile(analysis)
     return RunDir(rd.path)
 
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from vibroseg.scene import Scene
+    from vibroseg.scene.model import Scene
 
 _FROZEN = {"frozen": True, "slots": True, "kw_only": True}
 

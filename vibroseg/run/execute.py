@@ -39,7 +39,6 @@ from vibroseg.engine.datafile import write_data_file
 from vibroseg.engine.restart import clear_checkpoints, last_checkpoint
 from vibroseg.engine.stability import limits as stability_limits
 from vibroseg.errors import ConfigError, EngineError, UnstableRunError
-from vibroseg.initial import make_initial_state
 from vibroseg.rundir import (
     PROGRESS_FILE,
     RunDir,
@@ -49,7 +48,9 @@ from vibroseg.rundir import (
     format_trajectory,
     prepare_run_dir,
 )
-from vibroseg.scene import FLOOR_MOTION, Scene, Schedule
+from vibroseg.scene.initial import make_initial_state
+from vibroseg.scene.model import Scene
+from vibroseg.scene.schedule import FLOOR_MOTION, Schedule
 from vibroseg.storage import identity
 
 #: How the scene maps onto the engine, recorded in every run's metadata.

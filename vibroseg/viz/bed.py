@@ -1,9 +1,9 @@
 """The figures of the bed itself: discs to scale, the moving floor, the lid, the
 intruder and its path (video frames and snapshots), and the time-averaged field maps.
 
-The home of every bed picture, as :mod:`vibroseg.plot` is of every line plot (it would
+The home of every bed picture, as :mod:`vibroseg.viz.figures` is of every line plot (it would
 pass 500 lines with these): functions take data and return a Figure, saved with
-:func:`vibroseg.plot.save`. :class:`BedMovie` is the one stateful piece: one figure
+:func:`vibroseg.viz.figures.save`. :class:`BedMovie` is the one stateful piece: one figure
 whose artists are updated per frame and rendered by the Agg canvas to RGB buffers,
 which is what makes a video of thousands of frames cheap.
 

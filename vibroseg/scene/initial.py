@@ -18,7 +18,7 @@ import numpy as np
 
 from vibroseg.constants import KIND_LARGE, KIND_SMALL
 from vibroseg.errors import ConfigError
-from vibroseg.scene import Scene
+from vibroseg.scene.model import Scene
 
 #: Centre-to-centre lattice spacing of the small discs, in small diameters.
 LATTICE_SPACING = 1.15
