@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from vibroseg.constants import RUN_SCHEMA, STATUS_COMPLETE
-from vibroseg.viz.bed import INTRUDER_COLOUR, SMALL_COLOUR
 from vibroseg.rundir import SampleRecorder
 from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json
 from vibroseg.viz.animate import animate_run
+from vibroseg.viz.bed import INTRUDER_COLOUR, SMALL_COLOUR
 
 RESULTS = Path(__file__).parent / "results"
 BASELINE_FRAMES = 60

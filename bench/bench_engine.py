@@ -17,6 +17,7 @@ import json
 import os
 import platform
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -26,14 +27,20 @@ import time
 from pathlib import Path
 from typing import Any
 
+from vibroseg import __version__
+from vibroseg.constants import DECK_FILE, ENGINE_LOG_FILE, INITIAL_DATA_FILE
+from vibroseg.engine import get_engine
+from vibroseg.engine.datafile import write_data_file
+from vibroseg.engine.lammps_deck import render_lammps
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.initial import make_initial_state
+from vibroseg.scene.model import Scene
+
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def machine() -> dict[str, Any]:
     """nproc, CPU model, load average, Python, LAMMPS and vibroseg versions."""
-    from vibroseg import __version__
-    from vibroseg.engine import get_engine
-
     model = ""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -82,8 +89,6 @@ def loop_time(log: str | Path) -> tuple[float, int]:
 
 def run_lmp(directory: Path) -> tuple[float, float]:
     """Run ``lmp -in deck.lmp`` in ``directory``; return its wall and CPU time [s]."""
-    import resource
-
     exe, env = lmp_executable()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
@@ -99,11 +104,12 @@ def run_lmp(directory: Path) -> tuple[float, float]:
     return wall, cpu
 
 
-def write_result(name: str, data: dict[str, Any], table: str) -> None:
-    """Write ``results/<name>.json`` and ``results/<name>.md`` (the Markdown table)."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / f"{name}.json").write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    (RESULTS / f"{name}.md").write_text(table)
+def write_result(name: str, data: dict[str, Any], table: str, results: Path = RESULTS) -> None:
+    """Write ``<results>/<name>.json`` and ``<results>/<name>.md`` (the Markdown table);
+    ``results`` is bench/results unless a caller that is not a benchmark gives its own."""
+    results.mkdir(parents=True, exist_ok=True)
+    (results / f"{name}.json").write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    (results / f"{name}.md").write_text(table)
     print(table)
 
 
@@ -115,13 +121,6 @@ def main() -> None:
     ap.add_argument("--k", type=float, default=6.0)
     ap.add_argument("--name", default="engine", help="results/<name>.json and .md")
     args = ap.parse_args()
-
-    from vibroseg.constants import DECK_FILE, ENGINE_LOG_FILE, INITIAL_DATA_FILE
-    from vibroseg.engine.lammps_deck import render_lammps
-    from vibroseg.engine.datafile import write_data_file
-    from vibroseg.scene.initial import make_initial_state
-    from vibroseg.run.execute import run_scene
-    from vibroseg.scene.model import Scene
 
     scene = Scene.preset("paper").with_overrides(
         {

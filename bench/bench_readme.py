@@ -15,13 +15,11 @@ import json
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import machine, write_result  # noqa: E402
+from bench_engine import machine, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 _COMMAND = re.compile(r"<!-- readme-command: (?P<name>\w+) -->\s*```bash\n(?P<cmd>.*?)\n```", re.S)

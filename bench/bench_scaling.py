@@ -20,18 +20,19 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import RESULTS, machine, write_result  # noqa: E402
+from vibroseg.campaign import CampaignSpec
+from vibroseg.campaign.executor import sweep
+from vibroseg.run.execute import run_scene
+from vibroseg.scene.model import Scene
+
+from bench_engine import RESULTS, machine, write_result
 
 
 def one_run(scene, out: Path) -> dict:
-    from vibroseg.run.execute import run_scene
-
     start = time.perf_counter()
     run = run_scene(scene, out, progress=False)
     wall = time.perf_counter() - start
@@ -53,8 +54,6 @@ def one_run(scene, out: Path) -> dict:
 
 
 def particle_scaling(counts: list[int], work: Path) -> list[dict]:
-    from vibroseg.scene.model import Scene
-
     rows = []
     for n in counts:
         scene = Scene.preset("paper").with_overrides(
@@ -84,10 +83,6 @@ def particle_scaling(counts: list[int], work: Path) -> list[dict]:
 
 
 def _sweep(work: Path, workers: int, tag: str) -> float:
-    from vibroseg.campaign import CampaignSpec
-    from vibroseg.campaign.executor import sweep
-    from vibroseg.scene.model import Scene
-
     scene = Scene.preset("paper").with_overrides(
         {"numerics.timestep": 2e-5, "numerics.duration": 3.0}
     )

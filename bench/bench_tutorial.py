@@ -16,8 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import machine, write_result  # noqa: E402
+from bench_engine import machine, write_result
 
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "tutorial_profile.png"
 #: The commands of the tutorial, verbatim.

@@ -12,22 +12,21 @@ no run was running for more than PASS_GAP_S; its wall time ``span_s`` is the sum
 passes' spans (first start to last end in each), and each pass is reported on its own.
 
 Usage: python bench/campaign_cost.py CAMPAIGN_DIR --name paper_campaign [--role sweep] [--loadlog F]
-Writes ``results/<name>.json`` and ``.md``.
+Writes ``bench/results/<name>.json`` and ``.md`` (``--results DIR``: into DIR instead, as
+scripts/publish_paper.py does, whose publication is not a benchmark).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 from datetime import datetime
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import machine, write_result  # noqa: E402
+from vibroseg.campaign import Campaign
+from vibroseg.rundir import RunDir
 
-from vibroseg.campaign import Campaign  # noqa: E402
-from vibroseg.rundir import RunDir  # noqa: E402
+from bench_engine import RESULTS, machine, write_result
 
 
 def main() -> None:
@@ -39,6 +38,8 @@ def main() -> None:
         "--loadlog", type=Path, action="append", default=[],
         help="load-average log written during the campaign (repeatable)",
     )  # fmt: skip
+    ap.add_argument("--results", type=Path, default=RESULTS,
+                    help="folder for <name>.json and .md [default: bench/results]")  # fmt: skip
     args = ap.parse_args()
     camp = Campaign(args.campaign)
     scene = camp.scene
@@ -149,7 +150,7 @@ def main() -> None:
             f"{n_planned} at the pace so far ({span / len(rows):.0f} s per run on "
             f"{spec.n_workers} workers, analysis included): {estimate_s / 3600:.1f} h.\n"
         )
-    write_result(args.name, data, table)
+    write_result(args.name, data, table, args.results)
 
 
 #: A pause longer than this [s] with no run running separates two passes of a campaign.

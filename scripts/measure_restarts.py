@@ -21,10 +21,10 @@ Usage: python scripts/measure_restarts.py [OUT.json]
 
 from __future__ import annotations
 
+import argparse
 import json
 import multiprocessing
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -33,8 +33,8 @@ import numpy as np
 
 from vibroseg.constants import WALL_FLOOR
 from vibroseg.engine import lammps_driver
-from vibroseg.run.extend import extend_run
 from vibroseg.run.execute import run_scene
+from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
 
@@ -176,4 +176,7 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else OUT)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", nargs="?", type=Path, default=OUT,
+                    help="the record [default: docs/results/restarts.json]")  # fmt: skip
+    main(ap.parse_args().out)

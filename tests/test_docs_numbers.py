@@ -1,5 +1,5 @@
 """One number, one source: every measured figure of README.md, bench/README.md and docs/
-matches the results file its marker names (tools/docs_numbers.py; rule in docs/numbers.md)."""
+matches the results file its marker names (scripts/docs_numbers.py; rule in docs/numbers.md)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("docs_numbers", ROOT / "tools" / "docs_numbers.py")
+_spec = importlib.util.spec_from_file_location("docs_numbers", ROOT / "scripts" / "docs_numbers.py")
 dn = importlib.util.module_from_spec(_spec)
 sys.modules["docs_numbers"] = dn  # dataclasses look their module up
 _spec.loader.exec_module(dn)

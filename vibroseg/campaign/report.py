@@ -29,7 +29,7 @@ FIG4_K = 6.0
 LAMBDA_HEADER = f"α defined at λ = {paper.LAMBDA:g}"
 #: The per-k tables' count of the runs alpha at that k is a ratio of means over.
 CLIMBED_HEADER = "seeds climbed / runs"
-#: What the words of the tables mean (report.md and docs/results/paper/make.py print them).
+#: What the words of the tables mean (report.md and scripts/publish_paper.py print them).
 CLIMBED_LEGEND = (
     "**climbed**: the intruder climbed at least one small diameter with a measured rise "
     "speed (rise status `rose` or `rise_not_significant`; `vibroseg.campaign.fit.climbed`) "

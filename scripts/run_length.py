@@ -1,9 +1,10 @@
 """The run-length rule (numerics.stop_rule = "plateau", issue 10 section 3), replayed offline.
 
-    PYTHONPATH=<checkout> python docs/results/run-length/run_study.py [--jobs N] [--cache DIR]
+    python scripts/run_length.py PAPER_CAMPAIGN K6X16_CAMPAIGN [--jobs N] [--cache DIR]
 
-For every complete run of the paper campaign (/work/results/paper) and of the 16 seeds at
-k = 6 (/work/runs/k6x16), :func:`vibroseg.engine.stop_rule.replay` finds the check at which
+For every complete run of the paper campaign (PAPER_CAMPAIGN: ``vibroseg sweep --campaign
+paper``) and of the 16 seeds at k = 6 (K6X16_CAMPAIGN: ``vibroseg sweep --campaign
+docs/results/precision-k6/k6x16.toml``), :func:`vibroseg.engine.stop_rule.replay` finds the check at which
 the rule would have ended it. Each run that would have stopped is cut at that time (its
 samples.npz and trajectory.csv sliced, into a scratch copy) and analysed again; the full run
 is analysed with the same code, so the two differ only in the samples they hold. Both use
@@ -14,7 +15,7 @@ fit-alpha uses (vibroseg.campaign.fit.climbed).
 Acceptance, stated before the replay: every per-k alpha of the cut runs lies within a third
 of the full-length interval's half-width of the full-length alpha.
 
-Writes into this directory: ``stops.csv`` (one row per run), ``alpha.csv`` (per k: alpha
+Writes into docs/results/run-length/: ``stops.csv`` (one row per run), ``alpha.csv`` (per k: alpha
 and U, full and cut, with intervals), ``study.json`` and ``README.md``.
 """
 
@@ -39,9 +40,15 @@ from vibroseg.fitting import alpha_per_k
 from vibroseg.rundir import RunDir, format_trajectory
 from vibroseg.storage import atomic_write_json, atomic_write_text
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
-CAMPAIGNS = {"paper": Path("/work/results/paper"), "k6x16": Path("/work/runs/k6x16")}
+ROOT = Path(__file__).resolve().parents[1]
+HERE = ROOT / "docs" / "results" / "run-length"
+#: The campaigns replayed, by the name stops.csv and study.json give them, in the order of
+#: the command line.
+CAMPAIGNS = ("paper", "k6x16")
+REGENERATE = (
+    "Regenerate: `python scripts/run_length.py PAPER_CAMPAIGN K6X16_CAMPAIGN` (do not edit "
+    "by hand)"
+)
 LAMBDA = json.loads((ROOT / "docs/results/paper/alpha_fit.json").read_text())["lambda"]["value"]
 #: Acceptance: |alpha_cut - alpha_full| < this fraction of the full-length half-width.
 SHIFT_LIMIT = 1.0 / 3.0
@@ -196,7 +203,9 @@ def alpha_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("paper", type=Path, help="the paper campaign's directory")
+    ap.add_argument("k6x16", type=Path, help="the 16 seeds at k = 6 (k6x16.toml)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--cache", type=Path, default=None, help="directory for the full analyses")
     ap.add_argument(
@@ -213,7 +222,7 @@ def main() -> None:
         args.cache.mkdir(parents=True, exist_ok=True)
     paths = {
         str(p): camp
-        for camp, root in CAMPAIGNS.items()
+        for camp, root in zip(CAMPAIGNS, (args.paper, args.k6x16), strict=True)
         for p in sorted((root / "runs").iterdir())
         if (RunDir.read_meta(p) or {}).get("status") == "complete"
     }
@@ -326,7 +335,7 @@ def write_summary(runs: pd.DataFrame, table: pd.DataFrame) -> None:
     lines = [
         "# The run-length rule, replayed on complete runs",
         "",
-        "Written by `run_study.py` (do not edit by hand); code at commit "
+        f"{REGENERATE}; code at commit "
         f'`{s["commit"]}`. The rule: `numerics.stop_rule = "plateau"` '
         "(vibroseg/engine/stop_rule.py, docs/long-runs.md), parameters "
         f"`{json.dumps(s['parameters'])}`.",

@@ -1,24 +1,25 @@
 #!/bin/bash
 # Run studies of issue 13 the way they were run for docs/results/ (third round), one
 # sweep per campaign, nothing else running beside them but at nice 19:
-#   sh docs/results/run_studies.sh COMMIT WORK CAMPAIGN [CAMPAIGN ...]
-# - from a frozen worktree of COMMIT (others edit the main tree meanwhile), at nice 0, on
-#   2 workers; WORK/COMMIT records the commit per campaign;
-# - /proc/loadavg every 10 s into WORK/load.log (study.py --loadlog), start and end of each
-#   sweep with the load into WORK/passes.log;
+#   bash scripts/run_studies.sh COMMIT WORK CAMPAIGN [CAMPAIGN ...]
+# - from a frozen worktree of COMMIT in WORK/src-COMMIT (others edit the main tree
+#   meanwhile), at nice 0, on 2 workers; WORK/COMMIT records the commit per campaign;
+# - /proc/loadavg every 10 s into WORK/load.log (publish_study.py --loadlog), start and end
+#   of each sweep with the load into WORK/passes.log;
 # - while a sweep runs, every other python process on the machine is held at nice 19 (its
 #   threads reniced), so that the wall time measured is that of a quiet 2-core machine.
-# Publishing is separate: python docs/results/study.py NAME WORK/NAME --no-sweep
+# Publishing is separate: python scripts/publish_study.py NAME WORK/NAME
 #   --loadlog WORK/load.log (see each results README's first line).
 set -u
 COMMIT=${1:?commit to run}
 WORK=${2:?work directory}
 shift 2
-MAIN=$(cd "$(dirname "$0")/../.." && pwd)
+MAIN=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PYTHON:-$MAIN/.venv/bin/python}
-WT=/work/wt/studies-$COMMIT
-[ -d "$WT" ] || git -C "$MAIN" worktree add --detach "$WT" "$COMMIT"
 mkdir -p "$WORK"
+WORK=$(cd "$WORK" && pwd)
+WT=$WORK/src-$COMMIT
+[ -d "$WT" ] || git -C "$MAIN" worktree add --detach "$WT" "$COMMIT"
 
 (while true; do echo "$(date +%s) $(cat /proc/loadavg)" >> "$WORK/load.log"; sleep 10; done) &
 LOADLOG=$!

@@ -1,8 +1,10 @@
 """Does the engine's time-averaged slab stress pay? (issue 10, section 3, first bullet)
 
-    PYTHONPATH=<checkout> python docs/results/precision-k6/engine_average.py [RUNS_ROOT]
+    python scripts/engine_average.py RUNS_ROOT
 
-Reads the three sweeps of the study (default root /work/runs/stressavg):
+Reads the three sweeps of the study, RUNS_ROOT/k6avg_e10, k6avg_e50 and k6avg_e0, each
+made by ``vibroseg sweep --campaign docs/results/precision-k6/k6avg_eN.toml --out
+RUNS_ROOT/k6avg_eN`` (the command in each campaign file's header):
 ``k6avg_e10`` and ``k6avg_e50`` (8 seeds each, the engine's slab average every 10 and 50
 steps) and ``k6avg_e0`` (2 seeds, averaging off: the cost baseline), all k = 6, preset
 fast, 10 s, 16 snapshots per cycle, made by the campaign files beside this script. The
@@ -25,18 +27,18 @@ and meta.json:
   chi2 ratio sum (x - mean)^2 / se^2 / (n - 1), the CPU seconds per run (cpu_time_s) and
   both variances x CPU, with the efficiency against today's default (higher is better),
   for dp/dy and for alpha (lambda = -0.346, ratio of means over seeds, delta method from
-  the net force F_p - |F_d| as in run_study.py);
+  the net force F_p - |F_d| as in the precision study's run_study.py at commit 45a5f41);
 - ``engine_average.json``: the same, the costs, the trajectory check, the commit;
 - ``engine_average.md``: the short report.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -50,10 +52,10 @@ from vibroseg.analysis.profile import cycle_blocks, per_cycle_means
 from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.analysis.steady import Window, cycle_of_samples
 from vibroseg.analysis.stress import _tensor, contact_sample_index, slab_sums
-from vibroseg.stats import long_run_se
 from vibroseg.rundir import RunDir
+from vibroseg.stats import long_run_se
 
-OUT = Path(__file__).resolve().parent
+OUT = Path(__file__).resolve().parents[1] / "docs" / "results" / "precision-k6"
 LAMBDA = -0.346
 EVERY = (10, 50)
 #: estimator label -> how to read (value, err) from forces.json
@@ -324,7 +326,7 @@ def trajectories_identical(root: Path) -> dict:
     return out
 
 
-def main(root: str = "/work/runs/stressavg") -> None:
+def main(root: str) -> None:
     rootp = Path(root)
     global EVERY
     EVERY = tuple(e for e in EVERY if (rootp / f"k6avg_e{e}" / "runs").is_dir())
@@ -486,7 +488,8 @@ def report(study: dict, tab: pd.DataFrame) -> str:
     lines = [
         "# The engine-averaged slab stress at k = 6 (fast, 10 s, 16 snapshots per cycle)",
         "",
-        "Written by `engine_average.py` (do not edit). Runs made at commit "
+        "Regenerate: `python scripts/engine_average.py RUNS_ROOT` (do not edit). Runs made "
+        "at commit "
         f"{study['runs_commit']}; costs are `cpu_time_s` (the engine thread's CPU seconds).",
         "",
         "Cost per run [CPU s]: "
@@ -515,4 +518,6 @@ def report(study: dict, tab: pd.DataFrame) -> str:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs_root", help="the folder holding k6avg_e0, k6avg_e10, k6avg_e50")
+    main(ap.parse_args().runs_root)

@@ -1,4 +1,4 @@
-"""docs/results/paper/make.py's README, rewritten from the published campaign's files into
+"""scripts/publish_paper.py's README of docs/results/paper/, rewritten from the published campaign's files into
 a temporary folder: its per-k tables name their count as report.md does (seeds that
 climbed, not seeds that rose by the per-run 2-standard-error rule), and the counts are
 those of the published summary.csv."""
@@ -16,11 +16,14 @@ from vibroseg.campaign import Campaign
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.report import CLIMBED_HEADER, CLIMBED_LEGEND, ROSE_LEGEND
 
-PAPER = Path(__file__).resolve().parents[1] / "docs" / "results" / "paper"
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "docs" / "results" / "paper"
 
 
 def _make():
-    spec = importlib.util.spec_from_file_location("paper_make", PAPER / "make.py")
+    spec = importlib.util.spec_from_file_location(
+        "paper_make", ROOT / "scripts" / "publish_paper.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -1,15 +1,18 @@
-"""Publish the paper campaign into this folder (docs/results/paper/).
+"""Publish the paper campaign into docs/results/paper/.
 
-Usage: python docs/results/paper/make.py CAMPAIGN_DIR [--workers 2] [--loadlog F ...]
+Usage: python scripts/publish_paper.py CAMPAIGN_DIR [--workers 2] [--loadlog F ...]
+       python scripts/publish_paper.py --readme-only
 
 CAMPAIGN_DIR is the output of ``vibroseg sweep --campaign paper --out CAMPAIGN_DIR``
-(the campaign file is copied here as paper.toml; re-running the sweep with it
+(the campaign file is copied into the folder as paper.toml; re-running the sweep with it
 reproduces any run exactly: the runs are deterministic given the scene and the seed).
 The script re-analyses every complete run with the installed vibroseg (so the published
 numbers are the current analysis of the stored samples), rewrites summary.csv, runs
 fit-alpha --calibrate-lambda, verify and report, and copies the results, the figures,
-the campaign file and the measured wall time (bench/campaign_cost.py) here; README.md is
-written from those files. Nothing here is typed by hand.
+the campaign file and the measured wall time (bench/campaign_cost.py's record of the
+campaign, kept in the folder as wall_time.json) there; README.md and headline.md are
+written from those files. ``--readme-only`` rewrites README.md and headline.md from the
+folder's committed files alone (no campaign needed). Nothing there is typed by hand.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import math
 import shutil
 import subprocess
 import sys
+import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -27,15 +31,22 @@ import pandas as pd
 
 from vibroseg import paper
 from vibroseg.analysis import AnalysisOptions, analyze
-from vibroseg.campaign import Campaign
+from vibroseg.campaign import Campaign, packaged
 from vibroseg.campaign.report import CLIMBED_HEADER, CLIMBED_LEGEND, ROSE_LEGEND
 from vibroseg.fitting import fit_alpha
 from vibroseg.fitting.paper_reading import alpha_paper_reading
 from vibroseg.rundir import RunDir
 from vibroseg.viz.figures import save_profile
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
+ROOT = Path(__file__).resolve().parents[1]
+HERE = ROOT / "docs" / "results" / "paper"
+#: The README's first line after the title: what regenerates the folder.
+REGENERATE = (
+    "Regenerate: `vibroseg sweep --campaign paper --out CAMPAIGN_DIR`, then "
+    "`python scripts/publish_paper.py CAMPAIGN_DIR` (README.md and headline.md alone, from "
+    "the files in this folder: `python scripts/publish_paper.py --readme-only`; do not edit "
+    "by hand)."
+)
 SUMMARY_COLUMNS = ["run_id", "role", "k", "seed", "status", "rise_status", "U", "U_err",
                    "dpdy", "F_p", "F_d", "alpha", "alpha_status", "wall_time_s"]  # fmt: skip
 
@@ -57,18 +68,22 @@ def _fmt(v, spec=".3f") -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("campaign", type=Path)
+    ap.add_argument("campaign", type=Path, nargs="?",
+                    help="the paper campaign's directory (vibroseg sweep --campaign paper)")  # fmt: skip
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--readme-only", action="store_true", help="only rewrite README.md")
+    ap.add_argument("--readme-only", action="store_true",
+                    help="only rewrite README.md and headline.md, from the folder's files")  # fmt: skip
     ap.add_argument("--loadlog", action="append", default=[],
                     help="load-average logs of the campaign's passes (bench/campaign_cost.py)")  # fmt: skip
     args = ap.parse_args()
-    camp = Campaign(args.campaign)
     if args.readme_only:
         write_readme(json.loads((HERE / Campaign.ALPHA_FIT_FILE).read_text()),
-                     pd.read_csv(HERE / Campaign.VERIFY_CSV), camp.summary(),
+                     pd.read_csv(HERE / Campaign.VERIFY_CSV), pd.read_csv(HERE / "summary.csv"),
                      json.loads((HERE / "wall_time.json").read_text()))  # fmt: skip
         return
+    if args.campaign is None:
+        ap.error("CAMPAIGN_DIR is required (or --readme-only)")
+    camp = Campaign(args.campaign)
 
     runs = [
         str(p) for p in sorted((args.campaign / "runs").iterdir())
@@ -80,12 +95,16 @@ def main() -> None:
     _vibroseg("fit-alpha", str(args.campaign), "--calibrate-lambda")
     _vibroseg("verify", str(args.campaign), "--no-progress")
     _vibroseg("report", str(args.campaign))
-    subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "campaign_cost.py"), str(args.campaign),
-         "--name", "paper_campaign", *[a for f in args.loadlog for a in ("--loadlog", f)]],
-        check=True,
-    )  # fmt: skip
-    cost = json.loads((ROOT / "bench" / "results" / "paper_campaign.json").read_text())
+    with tempfile.TemporaryDirectory() as tmp:
+        # the cost as bench/campaign_cost.py measures it, written outside bench/results (a
+        # publication is not a benchmark); what the README needs is kept in wall_time.json
+        subprocess.run(
+            [sys.executable, str(ROOT / "bench" / "campaign_cost.py"), str(args.campaign),
+             "--name", "paper_campaign", "--results", tmp,
+             *[a for f in args.loadlog for a in ("--loadlog", f)]],
+            check=True,
+        )  # fmt: skip
+        cost = json.loads((Path(tmp) / "paper_campaign.json").read_text())
 
     summary = camp.summary()
     summary[[c for c in SUMMARY_COLUMNS if c in summary.columns]].to_csv(
@@ -100,7 +119,7 @@ def main() -> None:
     k6 = summary[(summary["k"] == 6.0) & (summary["status"] == "complete")].sort_values("seed")
     if not k6.empty:
         shutil.copyfile(args.campaign / k6.iloc[0]["dir"] / "profile.png", HERE / "profile_k6.png")
-    shutil.copyfile(ROOT / "vibroseg" / "campaigns" / "paper.toml", HERE / "paper.toml")
+    shutil.copyfile(packaged.find("paper"), HERE / "paper.toml")
     wall = {
         "wall_time_s": cost["span_s"],
         "engine_s": cost["engine_s_sum"],
@@ -111,8 +130,8 @@ def main() -> None:
         "machine": cost["machine"],
         "load": "the two cores were shared with other engineers' work: each pass's "
         "load_average_1min (None where no load log was kept)",
-        "source": "bench/results/paper_campaign.json (span_s: first run's start to last run's "
-        "end, summed over the passes)",
+        "source": "bench/campaign_cost.py on the campaign (span_s: first run's start to last "
+        "run's end, summed over the passes)",
     }
     (HERE / "wall_time.json").write_text(json.dumps(wall, indent=2, sort_keys=True) + "\n")
     write_readme(json.loads((HERE / Campaign.ALPHA_FIT_FILE).read_text()),
@@ -168,7 +187,7 @@ def write_readme(fit: dict, verify: pd.DataFrame, summary: pd.DataFrame, wall: d
     lines = [
         "# The paper's campaign, run",
         "",
-        "Written by `make.py` from the files in this folder (do not edit by hand).",
+        REGENERATE,
         "",
         f"- campaign: `paper.toml` ({len(summary)} runs, {len(complete)} complete; "
         f"{int((complete['rise_status'] == 'rose').sum())} rose)",

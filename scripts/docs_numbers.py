@@ -16,7 +16,7 @@ Two forms, both invisible in rendered Markdown:
 
 ``<!-- include: PATH -->`` ... ``<!-- /include -->``
     The lines between are the file's text, verbatim (a table a bench script wrote).
-    ``python tools/docs_numbers.py --write [FILE ...]`` refreshes them.
+    ``python scripts/docs_numbers.py --write [FILE ...]`` refreshes them.
 
 Rounding rule: a figure written with d decimals matches its source value v when
 ``|figure - v| <= 0.5 * 10**-d`` (it is v rounded to the digits shown; integers d = 0,
@@ -28,7 +28,7 @@ A figure of a measured kind (a cost, a wall or CPU time, a throughput, a speed-u
 ratio: see ``MEASURED``) outside a fenced code block must carry a marker. Settings
 (``dt = 1e-5 s``, ``8 s of vibration``) are not measured and need none.
 
-``python tools/docs_numbers.py`` lists every problem (exit 1 if any);
+``python scripts/docs_numbers.py`` lists every problem (exit 1 if any);
 ``tests/test_docs_numbers.py`` runs the same checks.
 """
 

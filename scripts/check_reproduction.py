@@ -1,8 +1,9 @@
 """Re-run one published run with the installed vibroseg and compare it bit for bit.
 
-Usage: python docs/results/paper/check_reproduction.py CAMPAIGN_DIR [--k 4 --seed 1]
+Usage: python scripts/check_reproduction.py CAMPAIGN_DIR [--k 4 --seed 1]
 
-Writes reproduction.json here: the run id the current code gives the scene (it must be
+CAMPAIGN_DIR: the paper campaign (``vibroseg sweep --campaign paper``). Writes
+docs/results/paper/reproduction.json: the run id the current code gives the scene (it must be
 the published one, so `vibroseg sweep --campaign docs/results/paper/paper.toml` finds the
 run done) and, array by array, whether the new samples.npz equals the published one.
 """
@@ -21,7 +22,7 @@ from vibroseg.campaign import Campaign
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1] / "docs" / "results" / "paper"
 
 
 def main() -> None:

@@ -1,13 +1,15 @@
 """Error bars at 16 snapshots per cycle: the paper campaign pooled over k, and the
 candidate causes of a short error at k = 6 (issue 10, section 1).
 
-    python docs/results/errorbars/make.py paper [PAPER_CAMPAIGN] [K6_16] [K6_8]
+    python scripts/errorbars_paper.py PAPER_CAMPAIGN K6_16 K6_8
 
-Defaults: /work/results/paper (the published campaign: 16 snapshots per cycle, 10 s,
-fast preset), /work/runs/stressavg/k6avg_e10 (16 seeds at k = 6, 16 snapshots per cycle:
-the engine-average study, whose trajectories equal those of the same scene without the
-average) and /work/runs/k6x16 (16 seeds at k = 6, 8 snapshots per cycle). Nothing is
-re-simulated: every run is analysed afresh with today's vibroseg.analysis.
+PAPER_CAMPAIGN: the paper campaign (``vibroseg sweep --campaign paper``: 16 snapshots per
+cycle, 10 s, fast preset); K6_16: 16 seeds at k = 6, 16 snapshots per cycle (the
+engine-average study's docs/results/precision-k6/k6avg_e10.toml, whose trajectories equal
+those of the same scene without the average); K6_8: 16 seeds at k = 6, 8 snapshots per
+cycle (docs/results/precision-k6/k6x16.toml). Nothing is re-simulated: every run is
+analysed afresh with today's vibroseg.analysis. Writes paper.md, paper.json,
+paper_chi2.csv, paper_runs.csv and candidates.csv into docs/results/errorbars/.
 
 Part 1, the campaign: the first six seeds of every k (seeds 7-12 were being added while
 this was written; a run enters only when complete). For each quantity
@@ -26,6 +28,7 @@ gives when the estimator's only fault is its small-sample behaviour.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import subprocess
@@ -40,10 +43,10 @@ from vibroseg.analysis import balance as bz
 from vibroseg.analysis.forces import band_mask, band_slopes
 from vibroseg.analysis.profile import per_cycle_means
 from vibroseg.analysis.steady import cycle_of_samples
-from vibroseg.stats import fitted_variates_factor, long_run_se
 from vibroseg.rundir import RunDir
+from vibroseg.stats import fitted_variates_factor, long_run_se
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1] / "docs" / "results" / "errorbars"
 SEEDS = range(1, 7)
 MIN_CYCLES = 20
 QUANTITIES = (
@@ -341,10 +344,7 @@ CANDIDATES = {
 
 
 # ------------------------------------------------------------------ output
-def paper_main(argv: list[str]) -> None:
-    paper = Path(argv[0]) if argv else Path("/work/results/paper")
-    k16 = Path(argv[1]) if len(argv) > 1 else Path("/work/runs/stressavg/k6avg_e10")
-    k8 = Path(argv[2]) if len(argv) > 2 else Path("/work/runs/k6x16")
+def paper_main(paper: Path, k16: Path, k8: Path) -> None:
     df, lam = campaign_rows(paper)
     df.to_csv(HERE / "paper_runs.csv", index=False, float_format="%.6g")
     table, pooled = [], {}
@@ -390,8 +390,8 @@ def write_markdown(out: dict, table: list[dict], crow: list[dict]) -> None:
     L = [
         "# Error bars at 16 snapshots per cycle: the paper campaign and the causes at k = 6",
         "",
-        "Written by `docs/results/errorbars/make.py paper` (`paper_check.py`; do not edit): "
-        f"the runs of `{out['paper_campaign']}` with seeds {out['seeds'][0]}-{out['seeds'][-1]} "
+        "Regenerate: `python scripts/errorbars_paper.py PAPER_CAMPAIGN K6_16 K6_8` (do not "
+        f"edit): the runs of `{out['paper_campaign']}` with seeds {out['seeds'][0]}-{out['seeds'][-1]} "
         "(16 snapshots per cycle, fast preset, 10 s), re-analysed with the analysis at "
         f"commit {out['commit'][:7]}. "
         "R = sum (x - xbar_k)^2 / se^2 / dof, xbar per k; pooled: the sums over k over the "
@@ -442,3 +442,12 @@ def write_markdown(out: dict, table: list[dict], crow: list[dict]) -> None:
         )
     (HERE / "paper.md").write_text("\n".join(L) + "\n")
     print("\n".join(L))
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("paper", type=Path, help="the paper campaign")
+    ap.add_argument("k16", type=Path, help="16 seeds at k = 6, 16 snapshots per cycle")
+    ap.add_argument("k8", type=Path, help="16 seeds at k = 6, 8 snapshots per cycle")
+    args = ap.parse_args()
+    paper_main(args.paper, args.k16, args.k8)

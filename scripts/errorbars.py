@@ -1,10 +1,11 @@
 """Re-analyse the 16 seeds of the paper's bed at k = 6 and check the error bars.
 
-Usage: python docs/results/errorbars/make.py [CAMPAIGN_DIR]   (default /work/runs/k6x16)
-       python docs/results/errorbars/make.py paper [PAPER_CAMPAIGN] [K6_16] [K6_8]
-           (the 16-snapshot checks: the paper campaign pooled over k, and the candidate
-           causes at k = 6; written by paper_check.py beside this script: paper.md,
-           paper.json, paper_chi2.csv, paper_runs.csv, candidates.csv)
+Usage: python scripts/errorbars.py CAMPAIGN_DIR
+    CAMPAIGN_DIR: ``vibroseg sweep --campaign docs/results/precision-k6/k6x16.toml --out
+    CAMPAIGN_DIR`` (16 seeds at k = 6, 8 snapshots per cycle). Writes chi2.csv, per_run.csv
+    and README.md into docs/results/errorbars/. The 16-snapshot checks of the same folder
+    (paper.md, paper.json, paper_chi2.csv, paper_runs.csv, candidates.csv) are
+    scripts/errorbars_paper.py's.
 
 The runs are NOT re-simulated: each run directory is analysed afresh (vibroseg.analysis)
 under the force-window rules and dp/dy estimators below, and for every reported quantity
@@ -15,8 +16,8 @@ table in Markdown. The runs hold 8 snapshots per cycle (fast preset, dt = 1e-5 s
 
 from __future__ import annotations
 
+import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,12 @@ import pandas as pd
 
 from vibroseg.analysis import AnalysisOptions, analyze
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1] / "docs" / "results" / "errorbars"
+#: The README's first line after the title (the campaign's own name is added).
+REGENERATE = (
+    "Regenerate: `vibroseg sweep --campaign docs/results/precision-k6/k6x16.toml --out "
+    "CAMPAIGN_DIR`, then `python scripts/errorbars.py CAMPAIGN_DIR`"
+)
 QUANTITIES = (
     ("U", "U_err"),
     ("dpdy_pressure", "dpdy_pressure_err"),
@@ -91,9 +97,8 @@ def main(campaign: Path) -> None:
     lines = [
         "# Error bars against the scatter between seeds: the paper's bed at k = 6",
         "",
-        f"Written by `docs/results/errorbars/make.py` from the {len(runs)} runs of "
-        f"`{campaign}` (fast preset, dt = 1e-5 s, 10 s, **8 snapshots per cycle**), "
-        "re-analysed, not re-simulated.",
+        f"{REGENERATE} (here: the {len(runs)} runs of `{campaign.name}`, fast preset, "
+        "dt = 1e-5 s, 10 s, **8 snapshots per cycle**, re-analysed, not re-simulated).",
         "chi2/(n-1) = sum (x_i - xbar)^2 / se_i^2 / (n - 1) is 1 when the per-run standard "
         "errors describe the scatter between seeds; `lo95`-`hi95` is the 95 % range of "
         "chi2_{n-1}/(n-1) for n independent Gaussian runs. n < 16: the quantity is "
@@ -113,9 +118,6 @@ def main(campaign: Path) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["paper"]:
-        from paper_check import paper_main  # the 16-snapshot checks (paper_check.py)
-
-        paper_main(sys.argv[2:])
-    else:
-        main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("/work/runs/k6x16"))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("campaign", type=Path, help="the 16 seeds at k = 6 (k6x16.toml)")
+    main(ap.parse_args().campaign)

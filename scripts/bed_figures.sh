@@ -5,9 +5,10 @@
 #   bed_k6_fields.png     `vibroseg fields` (+ bed_k6_fields.csv / .npz, the numbers)
 # The run (about 20 s of CPU) is made first unless RUN already holds it:
 #   vibroseg run --k 6 --seed 1 --preset fast --duration 6 --out RUN
-# Usage, from the repository root: docs/figures/make_bed_figures.sh [RUN]
+# Usage, from the repository root: scripts/bed_figures.sh [RUN]   (RUN: default runs/viz-k6,
+# inside the checkout and ignored by git); the figures go to docs/figures/.
 set -euo pipefail
-here="$(cd "$(dirname "$0")" && pwd)"
+here="$(cd "$(dirname "$0")/../docs/figures" && pwd)"
 PYTHON="${PYTHON:-.venv/bin/python}"
 VIBROSEG="${VIBROSEG:-.venv/bin/vibroseg}"
 RUN="${1:-runs/viz-k6}"
