@@ -1,56 +1,44 @@
-"""Run one of the packaged study campaigns (density, gamma) and publish it.
+"""Publish a study campaign (density, gamma, sink): its summary, its cells with their
+95 % intervals over seeds, its maps, its cost and a README in which nothing is typed by
+hand (scripts/publish_study.py writes docs/results/NAME/ with it).
 
-Usage: python docs/results/study.py NAME [CAMPAIGN_DIR] [--no-sweep] [--loadlog FILE]
-       [--reference DIR] [--out DIR]      (CAMPAIGN_DIR defaults to /work/runs/NAME)
+A study is a campaign over one scene axis against k, run by ``vibroseg sweep``; what is
+published from its directory:
 
-``--no-sweep`` publishes a campaign whose sweep ran elsewhere or in passes
-(docs/results/run_studies.sh): what finished, timed from the runs' own meta.json.
-``--loadlog FILE`` (lines ``<unix time> <contents of /proc/loadavg>``, as
-bench/campaign_cost.py reads them) gives the load average over the runs' span.
-``--reference DIR`` is a campaign over the same axis with other contacts (the density
-study's first round at the paper's stiffness): each shared cell is compared with it.
-``--out DIR`` writes the publication elsewhere (a trial); bench/results is then left alone.
-
-1. ``vibroseg sweep --campaign NAME --out CAMPAIGN_DIR`` unless ``--no-sweep``.
-2. The cost from the runs' meta.json (``cpu_time_s``, ``wall_time_s``, steps, start and
-   finish): docs/results/NAME/cost.json and bench/results/study_NAME.json.
-3. ``vibroseg map`` of the climb, the final height, the fitted speed and the rise speed
-   over the study's axis and k.
-4. docs/results/NAME/: summary.csv, cells.csv (one row per cell, the numbers the README
-   quotes), the campaign file, the maps (CSV + PNG), README.md. Nothing here is typed
-   by hand.
+- ``summary.csv`` (one row per run), ``cells.csv`` (one row per cell of k and the axis:
+  counts, climb, h_end, h_start, U and the height above rest, each with its 95 %
+  Student-t interval over seeds, the deepest overlap, the fastest sampled disc, and the
+  cell's reading), the campaign file;
+- ``cost.json`` (vibroseg.studies.publish_cost);
+- the maps of :data:`MAPS` over the axis and k (vibroseg.campaign.maps), CSV and PNG;
+- ``README.md`` and ``headline.md`` (vibroseg.studies.publish_text).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import platform
 import re
 import shutil
-import subprocess
-import sys
-import time
-from datetime import datetime
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from vibroseg.campaign import Campaign, CampaignSpec, load_campaign
 from vibroseg.campaign import packaged as campaigns
-from vibroseg.campaign import Campaign, load_campaign
 from vibroseg.campaign.fit import climbed
-from vibroseg.campaign.maps import map_name
-from vibroseg.constants import SAMPLES_FILE, TRAJECTORY_FILE
-from vibroseg.stats import diff_ci, mean_ci
+from vibroseg.campaign.maps import map_name, write_map
+from vibroseg.constants import TRAJECTORY_FILE
 from vibroseg.scene.initial import make_initial_state
 from vibroseg.scene.model import Scene
+from vibroseg.stats import diff_ci, mean_ci
+from vibroseg.studies.literature import LITERATURE
+from vibroseg.studies.publish_cost import BUDGET_CPU_S, commit_of, cost, run_metas
+from vibroseg.studies.publish_text import headline, readme
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_text import LITERATURE, headline, readme  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[2]
 #: study -> its axis (the maps are this axis against k); "sink" is the density study's
 #: second question (the intruder starts on top of the bed), published on its own
 STUDIES = {
@@ -58,132 +46,23 @@ STUDIES = {
     "gamma": "derived.gamma",
     "sink": "particles.density_large",
 }
+
+
 #: summary statuses of a run that has not ended (never started, or cut off)
 UNFINISHED = ("missing", "running", "interrupted")
-#: the maps each study publishes (vibroseg map --z)
+
+
+#: the maps each study publishes (the quantities of vibroseg.campaign.maps.write_map)
 MAPS = ("climb", "equilibrium_height", "fitted_speed", "rise_speed")
-#: issue 13, "Cost": the studies in one hour of the 2-core machine
-BUDGET_CPU_S = 2 * 3600.0
+
+
+#: issue 13, "Cost": the studies in one hour of the 2-core machine (the CPU budget is
+#: vibroseg.studies.publish_cost.BUDGET_CPU_S)
 BUDGET_WALL_S = 3600.0
-
-
-def commit_of(name: str, work: Path) -> str | None:
-    """The commit the study ran from: docs/results/run_studies.sh appends one line
-    ``CAMPAIGN COMMIT`` per sweep to WORK/COMMIT (WORK is the campaign folder's parent);
-    a file holding a single commit (an older round) names it for every campaign."""
-    for f in (work / "COMMIT", work.parent / "COMMIT"):
-        if not f.is_file():
-            continue
-        lines = [line.split() for line in f.read_text().splitlines() if line.strip()]
-        mine = [parts[1] for parts in lines if len(parts) == 2 and parts[0] == name]
-        if mine:
-            return mine[-1]
-        if len(lines) == 1 and len(lines[0]) == 1:
-            return lines[0][0]
-    return None
 
 
 def _num(df: pd.DataFrame, col: str) -> np.ndarray:
     return pd.to_numeric(df[col], errors="coerce").to_numpy(float)
-
-
-def run_metas(camp: Campaign, *, speeds: bool = True) -> pd.DataFrame:
-    """One row per run of the campaign that finished (complete or not): its directory,
-    status, start and finish, engine wall and CPU seconds, simulated seconds, deepest
-    overlap (meta.json); with ``speeds``, the fastest sampled disc (samples.npz, the one
-    column that reads more than meta.json) and the speed limit the run recorded."""
-    rows = []
-    for entry in camp.index.values():
-        path = camp.path / entry["dir"] / "meta.json"
-        if not path.is_file():
-            continue
-        meta = json.loads(path.read_text())
-        if not (meta.get("started") and meta.get("finished")):
-            continue
-        num = meta["scene"]["numerics"]
-        rows.append(
-            {
-                "dir": entry["dir"],
-                "status": meta["status"],
-                "started": datetime.fromisoformat(meta["started"]),
-                "finished": datetime.fromisoformat(meta["finished"]),
-                "wall_time_s": meta.get("wall_time_s"),
-                "cpu_time_s": meta.get("cpu_time_s"),
-                "simulated_s": (meta.get("n_steps") or 0) * num["timestep"],
-                "max_overlap": meta.get("max_overlap_fraction"),
-                "fastest": (
-                    fastest_disc(camp.path / entry["dir"] / SAMPLES_FILE) if speeds else math.nan
-                ),
-                "speed_limit": (meta.get("stability_limits") or {}).get("speed_limit"),
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def fastest_disc(path: Path) -> float:
-    """The fastest sampled particle speed once the floor moves (t >= 0) [m/s], from a
-    complete run's samples.npz (nan without one)."""
-    if not path.is_file():
-        return math.nan
-    with np.load(path) as z:
-        t, v = z["t"], z["v"]
-    moving = t >= 0
-    if not moving.any():
-        return math.nan
-    return float(np.sqrt((v[moving] ** 2).sum(axis=2)).max())
-
-
-def load_over(loadlog: Path | None, t0: datetime, t1: datetime) -> dict:
-    """Mean and largest 1-minute load average logged between t0 and t1."""
-    if loadlog is None or not loadlog.is_file():
-        return {"load_mean": None, "load_max": None, "load_samples": 0}
-    a, b = t0.timestamp(), t1.timestamp()
-    loads = [
-        float(parts[1])
-        for line in loadlog.read_text().splitlines()
-        if len(parts := line.split()) >= 2 and a <= float(parts[0]) <= b
-    ]
-    if not loads:
-        return {"load_mean": None, "load_max": None, "load_samples": 0}
-    return {"load_mean": float(np.mean(loads)), "load_max": max(loads), "load_samples": len(loads)}
-
-
-def cost(
-    metas: pd.DataFrame, loadlog: Path | None, sweep_wall: float | None, argv: list[str]
-) -> dict:
-    """What the study's runs cost, from their meta.json (:func:`run_metas`)."""
-    out: dict = {"runs_finished": len(metas), "command": " ".join(argv)}
-    if metas.empty:
-        return out
-    t0, t1 = metas["started"].min(), metas["finished"].max()
-    cpu = pd.to_numeric(metas["cpu_time_s"], errors="coerce")
-    sim = metas["simulated_s"].sum()
-    out |= {
-        "cpu_time_s": float(cpu.sum()),
-        "runs_with_cpu_time": int(cpu.notna().sum()),
-        "cpu_s_per_simulated_s": float(cpu.sum() / sim) if sim else None,
-        "simulated_s": float(sim),
-        "sum_run_wall_time_s": float(pd.to_numeric(metas["wall_time_s"]).sum()),
-        "span_wall_time_s": (t1 - t0).total_seconds(),
-        "sweep_wall_time_s": sweep_wall,
-        "first_start": t0.isoformat(),
-        "last_finish": t1.isoformat(),
-        **load_over(loadlog, t0, t1),
-        "budget_cpu_time_s": BUDGET_CPU_S,
-        "machine": {
-            "nproc": os.cpu_count(),
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-        },
-        "note": (
-            "cpu_time_s: the engine thread's CPU seconds summed over every finished run "
-            "(complete or stopped by the stability rule); span_wall_time_s: first run's "
-            "start to last run's finish, 2 workers, every other process on the machine held "
-            "at nice 19 (docs/results/run_studies.sh; load_mean, load_max: the 1-minute load "
-            "average logged over that span)"
-        ),
-    }
-    return out
 
 
 def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> list[dict]:
@@ -273,12 +152,11 @@ def placed_height(scene: Scene, k: float) -> float:
     return float(make_initial_state(scene.with_overrides({"particles.size_ratio": k})).y[0])
 
 
-def paper_check(ks: list[float]) -> list[dict]:
-    """The paper campaign's runs (docs/results/paper/summary.csv: Gamma = 24.4, 10 s, 16
-    snapshots per cycle, 12 seeds) at the study's k: runs that climbed and the interval of
-    the fitted U of every run, a cross-check of the study's top Gamma with four times the
-    seeds (that summary has no heights)."""
-    path = ROOT / "docs" / "results" / "paper" / "summary.csv"
+def paper_check(ks: list[float], path: Path) -> list[dict[str, Any]]:
+    """The paper campaign's runs (its published summary.csv, ``path``: Gamma = 24.4, 10 s,
+    16 snapshots per cycle, 12 seeds) at the study's k: runs that climbed and the interval
+    of the fitted U of every run, a cross-check of the study's top Gamma with four times
+    the seeds (that summary has no heights); empty without the file."""
     if not path.is_file():
         return []
     df = pd.read_csv(path, dtype={"run_id": str, "dir": str})
@@ -375,10 +253,11 @@ def compare_reference(cs: list[dict], ref: Campaign, axis: str) -> list[dict]:
     return out
 
 
-def plan(name: str, axis: str, df: pd.DataFrame) -> tuple[list[tuple], list[tuple]]:
-    """The packaged campaign's grid (k, axis value, seed), and the part of it without a
+def plan(
+    spec: CampaignSpec, axis: str, df: pd.DataFrame
+) -> tuple[list[tuple[float, float, int]], list[tuple[float, float, int]]]:
+    """The campaign file's grid (k, axis value, seed), and the part of it without a
     finished run (never started in a pass, or cut off)."""
-    spec, _ = load_campaign(name)
     grid = [
         (float(k), float(v), int(s)) for k in spec.k for v in spec.vary[axis] for s in spec.seeds
     ]
@@ -389,47 +268,62 @@ def plan(name: str, axis: str, df: pd.DataFrame) -> tuple[list[tuple], list[tupl
 
 def publish(
     name: str,
-    work: Path,
+    work: str | Path,
+    out: str | Path,
     *,
-    sweep: bool,
-    loadlog: Path | None,
-    ref: Path | None,
-    out: Path | None = None,
-) -> dict:
-    """Publish into ``out`` (default docs/results/NAME; only then also bench/results)."""
-    bench = out is None
-    out = out or ROOT / "docs" / "results" / name
+    regenerate: str,
+    command: str,
+    campaign_file: str | Path | None = None,
+    loadlog: str | Path | None = None,
+    reference: str | Path | None = None,
+    paper_summary: str | Path | None = None,
+    other_costs: Mapping[str, dict[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """Publish the study campaign in ``work`` into the folder ``out`` (created).
+
+    Parameters
+    ----------
+    name : the study, a key of :data:`STUDIES` (its axis, its reading, its findings).
+    work : the campaign directory ``vibroseg sweep`` wrote (complete or not: what
+        finished is published, the rest is listed as not run).
+    out : the publication's folder; nothing is written anywhere else but the maps,
+        which ``vibroseg.campaign.maps.write_map`` draws into ``work`` first.
+    regenerate : the README's first line after the title: the commands that remake
+        the folder (the caller knows them; this module names no command-line flag).
+    command : the command that ran this publication, recorded in cost.json.
+    campaign_file : the campaign file whose grid is planned and which is copied into
+        ``out`` as NAME.toml [default: the packaged campaign NAME].
+    loadlog : lines ``<unix time> <contents of /proc/loadavg>`` over the sweep, for the
+        load average over the runs' span (cost.json).
+    reference : a campaign over the same axis with other contacts or another start,
+        compared cell by cell (the density study's first round; for the sink study the
+        density study).
+    paper_summary : the paper campaign's published summary.csv, the cross-check of the
+        gamma study's top Gamma (ignored by the other studies).
+    other_costs : the cost.json of the other studies by name, for the studies' total
+        against the budget.
+
+    Returns
+    -------
+    dict : the cost record written to cost.json.
+    """
+    work, out = Path(work), Path(out)
+    source = campaigns.find(name if campaign_file is None else campaign_file)
+    spec, _ = load_campaign(source)
+    log = None if loadlog is None else Path(loadlog)
     out.mkdir(parents=True, exist_ok=True)
-    exe = Path(sys.executable).with_name("vibroseg")
-    sweep_wall = None
-    if sweep:
-        t0 = time.perf_counter()
-        proc = subprocess.run(
-            [str(exe), "sweep", "--campaign", name, "--out", str(work), "--no-progress"],
-            capture_output=True,
-            text=True,
-        )
-        sweep_wall = time.perf_counter() - t0
-        print(proc.stdout, proc.stderr, sep="\n")
-        if proc.returncode not in (0, 3):
-            raise SystemExit(f"sweep failed with exit {proc.returncode}")
     camp = Campaign(work)
     df = camp.summary()
     axis = STUDIES[name]
-    argv = ["python", "docs/results/study.py", *sys.argv[1:]]
     metas = run_metas(camp)
-    spent = cost(metas, loadlog, sweep_wall, argv)
-    text = json.dumps(spent, indent=2) + "\n"
-    (out / "cost.json").write_text(text)
-    if bench:
-        (ROOT / "bench" / "results" / f"study_{name}.json").write_text(text)
+    spent = cost(metas, log, command)
+    (out / "cost.json").write_text(json.dumps(spent, indent=2) + "\n")
     (out / "wall_time.json").unlink(missing_ok=True)  # the first round's, replaced by cost.json
     for z in MAPS:
-        subprocess.run([str(exe), "map", str(work), "--x", axis, "--y", "k", "--z", z], check=True)
-        for ext in ("csv", "png"):
-            shutil.copy(work / f"{map_name(axis, 'k', z)}.{ext}", out)
+        for path in write_map(work, axis, "k", z).values():
+            shutil.copy(path, out)
     shutil.copy(work / Campaign.SUMMARY_FILE, out / "summary.csv")
-    shutil.copy(campaigns.find(name), out / f"{name}.toml")
+    shutil.copy(source, out / f"{name}.toml")
     scene = camp.scene
     cs = cells(df, axis, metas, scene)
     read = sink_reading if name == "sink" else reading
@@ -438,19 +332,16 @@ def publish(
     cells_table(cs, scene.particles.d_small, axis, read).to_csv(
         out / "cells.csv", index=False, float_format="%.6g"
     )
-    refs, ref_scene = [], None
-    if ref is not None:
-        ref_camp = Campaign(ref)
+    refs: list[dict[str, Any]] = []
+    ref_scene = None
+    if reference is not None:
+        ref_camp = Campaign(reference)
         ref_scene = ref_camp.scene
         shutil.copy(ref_camp.path / Campaign.SUMMARY_FILE, out / "reference_summary.csv")
         refs = compare_reference(cs, ref_camp, axis)
-    others = {name: spent}
-    for other in set(STUDIES) - {name}:
-        f = ROOT / "bench" / "results" / f"study_{other}.json"
-        if f.is_file():
-            others[other] = json.loads(f.read_text())
-    commit = commit_of(name, work)
-    grid, not_run = plan(name, axis, df)
+    others = {name: spent, **{k: v for k, v in (other_costs or {}).items() if k != name}}
+    grid, not_run = plan(spec, axis, df)
+    ks = sorted({c["k"] for c in cs})
     context = {
         "grid": grid,
         "not_run": not_run,
@@ -461,7 +352,7 @@ def publish(
         "cells": cs,
         "neighbours": [
             n
-            for k in sorted({c["k"] for c in cs})
+            for k in ks
             for n in neighbours(sorted((c for c in cs if c["k"] == k), key=lambda c: c["value"]))
         ],
         "reference": refs,
@@ -473,39 +364,14 @@ def publish(
         "maps": [map_name(axis, "k", z) for z in MAPS],
         "budget": BUDGET_CPU_S,
         "budget_wall": BUDGET_WALL_S,
-        "commit": commit,
-        "paper_check": paper_check(sorted({c["k"] for c in cs})) if name == "gamma" else [],
+        "commit": commit_of(name, work),
+        "paper_check": (
+            paper_check(ks, Path(paper_summary))
+            if name == "gamma" and paper_summary is not None
+            else []
+        ),
+        "regenerate": regenerate,
     }
     (out / "README.md").write_text(readme(context))
     (out / "headline.md").write_text(headline(context))
     return spent
-
-
-def main(argv: list[str]) -> None:
-    if not argv or argv[0] not in STUDIES:
-        raise SystemExit(f"study must be one of {', '.join(STUDIES)}; got {argv[:1]!r}")
-    name, rest = argv[0], argv[1:]
-    opts: dict[str, Path] = {}
-    for flag in ("--loadlog", "--reference", "--out"):
-        if flag in rest:
-            i = rest.index(flag)
-            if i + 1 >= len(rest):
-                raise SystemExit(f"{flag} needs a path")
-            opts[flag] = Path(rest[i + 1])
-            del rest[i : i + 2]
-    sweep = "--no-sweep" not in rest
-    rest = [a for a in rest if a != "--no-sweep"]
-    where = Path(rest[0]) if rest else Path("/work/runs") / name
-    spent = publish(
-        name,
-        where,
-        sweep=sweep,
-        loadlog=opts.get("--loadlog"),
-        ref=opts.get("--reference"),
-        out=opts.get("--out"),
-    )
-    print(json.dumps(spent, indent=2))
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
