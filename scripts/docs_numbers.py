@@ -34,6 +34,7 @@ ratio: see ``MEASURED``) outside a fenced code block must carry a marker. Settin
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import re
@@ -226,8 +227,12 @@ def write_includes(file: Path) -> bool:
 def main(argv: list[str]) -> int:
     """``--write [FILE ...]``: refresh the include blocks (of the files named, else of
     every page); then check every page."""
-    if "--write" in argv:
-        named = [Path(a).resolve() for a in argv if a != "--write"]
+    ap = argparse.ArgumentParser(description="Check every quoted figure against its source.")
+    ap.add_argument("--write", nargs="*", metavar="FILE", default=None,
+                    help="refresh the include blocks (of FILE ..., else of every page) first")  # fmt: skip
+    args = ap.parse_args(argv)
+    if args.write is not None:
+        named = [Path(a).resolve() for a in args.write]
         for f in named or doc_files():
             if write_includes(f):
                 print(f"refreshed {f.relative_to(ROOT)}")

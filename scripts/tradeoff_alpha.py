@@ -15,7 +15,8 @@ vibroseg/campaign/packaged/tradeoff_alpha.toml) into STUDY_DIR with
 - ``table.md``: the comparison, included in docs/tradeoff.md;
 - ``study.json``: commits, measured wall and CPU time with the load average over the runs,
   the seeds the reference would need, and the decision;
-- ``load.csv``: the load average logged every 30 s while the runs ran (LAUNCH_DIR/load.log).
+- ``load.csv``: the load average logged every 30 s while the runs ran (LAUNCH_DIR/load.log);
+- ``README.md``: the command and this list.
 
 The engine runs were started with ``vibroseg tradeoff --campaign launch.toml --workers 2``
 (the scene settings of tradeoff_alpha.toml, identical scenes and run ids; copied here) from
@@ -59,6 +60,33 @@ CAMPAIGN = HERE / "tradeoff_alpha.toml"
 #: The commit the engine runs were made at (the frozen worktree of the launch).
 ENGINE_COMMIT = "6be5a21a8b50a45a4ecc65cb0421d38646809022"
 TOLERANCES = (0.05, 0.10)
+
+
+def readme_md() -> str:
+    """The folder's README: the command that regenerates it and what each file holds."""
+    return "\n".join(
+        [
+            "# The speed-against-accuracy study at the level of alpha",
+            "",
+            "Regenerate: `python scripts/tradeoff_alpha.py STUDY_DIR LAUNCH_DIR` (the runs of "
+            "`tradeoff_alpha.toml` into STUDY_DIR, made or resumed; LAUNCH_DIR holds the "
+            "launch's `load.log`; do not edit by hand). The comparison is in docs/tradeoff.md, "
+            '"At the level of α".',
+            "",
+            "- `runs.csv`, `tradeoff.csv`, `tradeoff.json`, `tradeoff.png`: the study's own "
+            "outputs (one row per run; one row per setting and metric; the recommendation; "
+            "relative error against CPU cost, one panel per metric);",
+            "- `alpha.png`: alpha's relative error with its 95 % interval against the CPU "
+            "seconds of the estimate (all six seeds);",
+            "- `table.md`: the comparison, included in docs/tradeoff.md;",
+            "- `study.json`: commits, measured wall and CPU time with the load average over "
+            "the runs, the seeds the reference would need, and the decision;",
+            "- `load.csv`: the load average logged every 30 s while the runs ran;",
+            "- `tradeoff_alpha.toml`, `launch.toml`: the study file and the one the engine runs "
+            "were launched with (the same scenes and run ids).",
+            "",
+        ]
+    )
 
 
 def git(*args: str) -> str:
@@ -198,6 +226,7 @@ def main() -> None:
     plot.save(fig, out / "alpha.png", dpi=130)
     df = pd.DataFrame(rows)
     (out / "table.md").write_text(table_md(table, df))
+    (out / "README.md").write_text(readme_md())
 
     # measured cost: engine-thread CPU seconds, and the wall time of the launch
     real = df[~df["setting"].str.contains(r"\+\d+s$")]  # the truncations are no new runs

@@ -6,6 +6,7 @@ Usage: python scripts/tradeoff_table.py   (then python scripts/docs_numbers.py -
 
 from __future__ import annotations
 
+import argparse
 import csv
 from pathlib import Path
 
@@ -79,4 +80,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     main()

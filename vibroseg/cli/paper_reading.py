@@ -33,7 +33,8 @@ def paper_reading_command(out: Path) -> None:
     atomic_write_json(out / "inversion.json", record)
     atomic_write_text(out / "table2.csv", inv.rows.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out / "readings.csv", readings.to_csv(index=False, float_format="%.6g"))
-    atomic_write_text(out / "README.md", paper_reading_markdown(inv, readings))
+    command = f"vibroseg paper-reading --out {out}"
+    atomic_write_text(out / "README.md", paper_reading_markdown(inv, readings, command))
     click.echo(
         f"dp/dy = {inv.dpdy:.4g} Pa/m, nu_max (L - d) = {inv.nu_max_L:.3f} m: Table 2 back to "
         f"{inv.max_rel_misfit:.2%} -> {out}"

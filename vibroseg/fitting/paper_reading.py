@@ -141,13 +141,16 @@ def readings_table() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def paper_reading_markdown(inv: Table2Inversion, readings: pd.DataFrame) -> str:
-    """The inversion as a Markdown page; every number comes from ``inv`` and ``readings``."""
+def paper_reading_markdown(
+    inv: Table2Inversion, readings: pd.DataFrame, command: str = "vibroseg paper-reading"
+) -> str:
+    """The inversion as a Markdown page; every number comes from ``inv`` and ``readings``;
+    ``command``, the command that writes the page, is its first line after the title."""
     half = inv.dpdy / 2
     lines = [
         "# How the paper computed Table 2: the inversion",
         "",
-        "Written by `vibroseg paper-reading`; every number below is computed from the paper's",
+        f"Regenerate: `{command}`; every number below is computed from the paper's",
         f"Table 2 ({paper.TABLE2_SOURCE}) and Eq. 6-11; see docs/paper-reading.md.",
         "",
         "Each row of Table 2 gives G / alpha_r = (pi D^2/4) P' - c h(v, k), with",
