@@ -242,6 +242,38 @@ def test_flags_only_in_the_cli() -> None:
     assert not found, "command-line flags outside vibroseg/cli/:\n" + "\n".join(found)
 
 
+#: The committed scripts outside the package: they run from a fresh clone, so none names a
+#: path of one machine, and none edits sys.path (a script's own folder is on it already)
+SCRIPT_DIRS = ("scripts", "bench", "docs")
+MACHINE_PATH = re.compile(r"(?<![\w.])/work/|(?<![\w.])/tmp/|sys\.path\.(?:insert|append)")
+
+
+def _committed_scripts() -> list[Path]:
+    """Every Python and shell script under scripts/, bench/ and docs/."""
+    root = PACKAGE.parent
+    return sorted(
+        p for d in SCRIPT_DIRS for p in (root / d).rglob("*") if p.suffix in (".py", ".sh")
+    )
+
+
+def test_no_script_names_a_machine_path() -> None:
+    scripts = _committed_scripts()
+    found = [
+        f"{_relative(path)}:{n}: {line.strip()}"
+        for path in scripts
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if MACHINE_PATH.search(line)
+    ]
+    assert len(scripts) >= 20, "too few scripts found: the check would pass vacuously"
+    assert not found, "machine paths or sys.path edits in scripts:\n" + "\n".join(found)
+
+
+def test_the_machine_path_check_finds_one() -> None:
+    bad = ['ROOT = Path("/work/runs/k6x16")', 'default="/tmp/out"', "sys.path.insert(0, here)"]
+    assert all(MACHINE_PATH.search(line) for line in bad)
+    assert not MACHINE_PATH.search("tempfile.mkdtemp()  # docs/results/work/ is not /work")
+
+
 def test_nothing_names_a_path_outside_the_package() -> None:
     found = [
         _relative(path)

@@ -12,10 +12,14 @@ import importlib
 import importlib.util
 import signal
 import sys
+from typing import TYPE_CHECKING
 
 import click
 
 from vibroseg import __version__
+
+if TYPE_CHECKING:
+    from vibroseg.errors import VibrosegError
 
 #: command name -> (module in vibroseg.cli, one-line help)
 COMMANDS = {
@@ -130,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(EXIT_PHYSICS)
 
 
-def _flag_message(exc: Exception) -> str:
+def _flag_message(exc: VibrosegError) -> str:
     """The library names Python parameters; the user typed flags (cli.options.FLAGS)."""
     from vibroseg.cli.options import error_message
 

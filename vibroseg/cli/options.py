@@ -122,8 +122,7 @@ def error_message(exc: VibrosegError) -> str:
     # a message that opens with a parameter's name is about that parameter
     text = re.sub(rf"^({names})(?= )", lambda m: FLAGS[m.group(1)], text)
     parameter = getattr(exc, "parameter", None)
-    flag = FLAGS.get(parameter) if parameter else None
-    if flag is None:
+    if not isinstance(parameter, str) or (flag := FLAGS.get(parameter)) is None:
         return text
     # the first mention is the option; later ones may be a file's key or the value's name
     text = re.sub(rf"(?<![\w.-]){re.escape(parameter)}(?![\w.=-])", flag, text, count=1)

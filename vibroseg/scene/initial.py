@@ -78,12 +78,16 @@ def make_initial_state(scene: Scene) -> InitialState:
     gap = (LATTICE_SPACING - 1.0) * d
 
     xs, ys, kinds, diams, dens = [], [], [], [], []
-    big_x = big_y = big_r = None
+    big_x = big_y = 0.0  # the intruder's centre, when it is placed first (big_r set)
+    big_r: float | None = None
     if p.n_large and p.intruder_start == "floor":
         big_r = scene.d_large / 2
         big_x, big_y = g.width / 2, floor + big_r + gap
-        xs.append(big_x), ys.append(big_y), kinds.append(KIND_LARGE)
-        diams.append(scene.d_large), dens.append(p.density_large)
+        xs.append(big_x)
+        ys.append(big_y)
+        kinds.append(KIND_LARGE)
+        diams.append(scene.d_large)
+        dens.append(p.density_large)
 
     spacing = LATTICE_SPACING * d
     x_room = g.width - (2 * r + gap if g.side_walls else 0.0)
@@ -106,8 +110,11 @@ def make_initial_state(scene: Scene) -> InitialState:
                 x %= g.width
             if big_r is not None and _too_close(x, y, big_x, big_y, big_r + r + gap, g):
                 continue
-            xs.append(x), ys.append(y), kinds.append(KIND_SMALL)
-            diams.append(d), dens.append(p.density_small)
+            xs.append(x)
+            ys.append(y)
+            kinds.append(KIND_SMALL)
+            diams.append(d)
+            dens.append(p.density_small)
             placed += 1
             if placed == p.n_small:
                 break

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -167,9 +167,11 @@ class _BedArtists:
         self.discs.set_widths(d)
         self.discs.set_heights(d)
         self.discs.set_angles(np.zeros(idx.size))
-        self.discs.set_facecolors(face[idx])
-        self.discs.set_linewidths(np.where(self.large[idx], self.edge_width, 0.3))
-        self.discs.set_edgecolors(np.where(self.large[idx, None], self.edge, self.small_edge))
+        self.discs.set(  # arrays, one value per disc (the stubs allow only sequences)
+            facecolor=face[idx],
+            linewidth=np.where(self.large[idx], self.edge_width, 0.3),
+            edgecolor=np.where(self.large[idx, None], self.edge, self.small_edge),
+        )
         self.floor.set_y(frame.floor_y - 1.0)
         if frame.path is not None and len(frame.path):
             self.path.set_data(*_path_with_breaks(frame.path, bed.width, bed.periodic))
@@ -183,7 +185,7 @@ class _BedArtists:
             face = np.tile(to_rgba(SMALL_COLOUR), (n, 1))
             face[self.large] = to_rgba(INTRUDER_COLOUR)
             return face
-        face = colormaps[self.cmap](self.norm(np.maximum(values, self.norm.vmin)))
+        face = colormaps[self.cmap](self.norm(np.maximum(values, cast(float, self.norm.vmin))))
         face[values <= 0] = to_rgba(NO_CONTACT_COLOUR)
         return face
 

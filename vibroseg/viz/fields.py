@@ -140,7 +140,8 @@ def fields_run(
     f = compute_fields(rd, cell=cell, window=window)
     meta = f"window {f.window.to_dict()}; cell {f.map.grid.h:g} m; see docs/visualisation.md"
     buf = io.BytesIO()
-    np.savez(buf, **f.map.arrays(), window=np.array([f.map.t_start, f.map.t_end]))
+    arrays: dict[str, Any] = {**f.map.arrays(), "window": np.array([f.map.t_start, f.map.t_end])}
+    np.savez(buf, **arrays)
     npz, csv = path.with_suffix(".npz"), path.with_suffix(".csv")
     text = io.StringIO()
     text.write(f"# vibroseg fields of {rd.path.name}: {meta}\n")

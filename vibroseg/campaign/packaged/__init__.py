@@ -20,7 +20,7 @@ SUFFIX = ".toml"
 
 def _folder() -> Path:
     # a wheel installs on disk (no zip import), so the Traversable is a real path
-    return Path(os.fspath(resources.files(__name__)))
+    return Path(str(resources.files(__name__)))
 
 
 def names() -> list[str]:
