@@ -1,12 +1,11 @@
 """The speed-against-accuracy study at the level of alpha (issue 10, section 3), published.
 
-    PYTHONPATH=<worktree at the study commit> python docs/results/tradeoff-alpha/run_study.py \
-        [STUDY_DIR] [--launch-dir DIR]
+    python scripts/tradeoff_alpha.py STUDY_DIR LAUNCH_DIR
 
 Runs (resumably: finished runs are found by their run ids and kept) the study of
-``tradeoff_alpha.toml`` in this folder (a copy of vibroseg/campaign/packaged/tradeoff_alpha.toml)
-into STUDY_DIR (default /work/runs/tradeoff-alpha/study) with ``vibroseg.studies.tradeoff``,
-then writes into this folder:
+``tradeoff_alpha.toml`` in docs/results/tradeoff-alpha/ (a copy of
+vibroseg/campaign/packaged/tradeoff_alpha.toml) into STUDY_DIR with
+``vibroseg.studies.tradeoff``, then writes into docs/results/tradeoff-alpha/:
 
 - ``runs.csv``, ``tradeoff.csv``, ``tradeoff.json``, ``tradeoff.png``: the study's own
   outputs (one row per run; one row per setting and metric; the recommendation; relative
@@ -16,14 +15,16 @@ then writes into this folder:
 - ``table.md``: the comparison, included in docs/tradeoff.md;
 - ``study.json``: commits, measured wall and CPU time with the load average over the runs,
   the seeds the reference would need, and the decision;
-- ``load.csv``: the load average logged every 30 s while the runs ran (LAUNCH_DIR/load.log).
+- ``load.csv``: the load average logged every 30 s while the runs ran (LAUNCH_DIR/load.log);
+- ``README.md``: the command and this list.
 
 The engine runs were started with ``vibroseg tradeoff --campaign launch.toml --workers 2``
 (the scene settings of tradeoff_alpha.toml, identical scenes and run ids; copied here) from
 a frozen worktree at ENGINE_COMMIT under ``nice -n 10``; 14 minutes later, with the load
-average at 12, ``launch2.py`` (copied here) started the four scene settings besides the
-reference with 2 more workers (the same ``sweep`` calls), so that all would end before
-the paper campaign's 00:30 UTC window. LAUNCH_DIR holds the logs, start time and load log.
+average at 12, a second launcher (``docs/results/tradeoff-alpha/launch2.py`` at commit
+aa40618, in git history) started the four scene settings besides the reference with 2 more
+workers (the same ``sweep`` calls), so that all would end before the paper campaign's
+00:30 UTC window. LAUNCH_DIR holds the logs, start time and load log (``load.log``).
 """
 
 from __future__ import annotations
@@ -39,26 +40,53 @@ import numpy as np
 import pandas as pd
 
 import vibroseg
-from vibroseg.viz import figures as plot
 from vibroseg.analysis import analyze
 from vibroseg.campaign import Campaign
-from vibroseg.stats import t_quantile
 from vibroseg.rundir import RunDir
+from vibroseg.stats import t_quantile
 from vibroseg.studies.tradeoff import (
-from vibroseg.viz.figures import save_profile
     REFERENCE,
     SETTINGS_DIR,
     load_tradeoff,
     run_study,
     write_results,
 )
+from vibroseg.viz import figures as plot
+from vibroseg.viz.figures import save_profile
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
+ROOT = Path(__file__).resolve().parents[1]
+HERE = ROOT / "docs" / "results" / "tradeoff-alpha"
 CAMPAIGN = HERE / "tradeoff_alpha.toml"
 #: The commit the engine runs were made at (the frozen worktree of the launch).
 ENGINE_COMMIT = "6be5a21a8b50a45a4ecc65cb0421d38646809022"
 TOLERANCES = (0.05, 0.10)
+
+
+def readme_md() -> str:
+    """The folder's README: the command that regenerates it and what each file holds."""
+    return "\n".join(
+        [
+            "# The speed-against-accuracy study at the level of alpha",
+            "",
+            "Regenerate: `python scripts/tradeoff_alpha.py STUDY_DIR LAUNCH_DIR` (the runs of "
+            "`tradeoff_alpha.toml` into STUDY_DIR, made or resumed; LAUNCH_DIR holds the "
+            "launch's `load.log`; do not edit by hand). The comparison is in docs/tradeoff.md, "
+            '"At the level of α".',
+            "",
+            "- `runs.csv`, `tradeoff.csv`, `tradeoff.json`, `tradeoff.png`: the study's own "
+            "outputs (one row per run; one row per setting and metric; the recommendation; "
+            "relative error against CPU cost, one panel per metric);",
+            "- `alpha.png`: alpha's relative error with its 95 % interval against the CPU "
+            "seconds of the estimate (all six seeds);",
+            "- `table.md`: the comparison, included in docs/tradeoff.md;",
+            "- `study.json`: commits, measured wall and CPU time with the load average over "
+            "the runs, the seeds the reference would need, and the decision;",
+            "- `load.csv`: the load average logged every 30 s while the runs ran;",
+            "- `tradeoff_alpha.toml`, `launch.toml`: the study file and the one the engine runs "
+            "were launched with (the same scenes and run ids).",
+            "",
+        ]
+    )
 
 
 def git(*args: str) -> str:
@@ -102,7 +130,8 @@ def table_md(table: list[dict], rows: pd.DataFrame) -> str:
     by = {(r["setting"], r["metric"]): r for r in table}
     names = list(dict.fromkeys(r["setting"] for r in table))
     out = [
-        "Generated by `docs/results/tradeoff-alpha/run_study.py` from `tradeoff.csv` (k = 6, "
+        "Generated by `python scripts/tradeoff_alpha.py STUDY_DIR LAUNCH_DIR` from "
+        "`tradeoff.csv` (k = 6, "
         "6 seeds per setting, 10 s of vibration, 16 snapshots per cycle, λ = −0.346 fixed). "
         "α = Σ m g / Σ (F_p − 10^λ |F_d(λ=0)|) over the seeds with its Fieller 95 % interval; "
         "the relative error is α_setting / α_reference − 1 with the Fieller interval of the "
@@ -170,9 +199,9 @@ def load_summary(launch: Path, t0: datetime, t1: datetime) -> tuple[pd.DataFrame
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("study_dir", nargs="?", default="/work/runs/tradeoff-alpha/study")
-    ap.add_argument("--launch-dir", default="/work/runs/tradeoff-alpha")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("study_dir", help="the study's runs (created or resumed)")
+    ap.add_argument("launch_dir", help="the launch's logs: load.log")
     ap.add_argument("--campaign", default=str(CAMPAIGN), help="(a dry run: a tiny study)")
     ap.add_argument("--out", default=str(HERE), help="(a dry run: not this folder)")
     args = ap.parse_args()
@@ -197,6 +226,7 @@ def main() -> None:
     plot.save(fig, out / "alpha.png", dpi=130)
     df = pd.DataFrame(rows)
     (out / "table.md").write_text(table_md(table, df))
+    (out / "README.md").write_text(readme_md())
 
     # measured cost: engine-thread CPU seconds, and the wall time of the launch
     real = df[~df["setting"].str.contains(r"\+\d+s$")]  # the truncations are no new runs

@@ -16,7 +16,7 @@ Two forms, both invisible in rendered Markdown:
 
 ``<!-- include: PATH -->`` ... ``<!-- /include -->``
     The lines between are the file's text, verbatim (a table a bench script wrote).
-    ``python tools/docs_numbers.py --write [FILE ...]`` refreshes them.
+    ``python scripts/docs_numbers.py --write [FILE ...]`` refreshes them.
 
 Rounding rule: a figure written with d decimals matches its source value v when
 ``|figure - v| <= 0.5 * 10**-d`` (it is v rounded to the digits shown; integers d = 0,
@@ -28,12 +28,13 @@ A figure of a measured kind (a cost, a wall or CPU time, a throughput, a speed-u
 ratio: see ``MEASURED``) outside a fenced code block must carry a marker. Settings
 (``dt = 1e-5 s``, ``8 s of vibration``) are not measured and need none.
 
-``python tools/docs_numbers.py`` lists every problem (exit 1 if any);
+``python scripts/docs_numbers.py`` lists every problem (exit 1 if any);
 ``tests/test_docs_numbers.py`` runs the same checks.
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import re
@@ -226,8 +227,12 @@ def write_includes(file: Path) -> bool:
 def main(argv: list[str]) -> int:
     """``--write [FILE ...]``: refresh the include blocks (of the files named, else of
     every page); then check every page."""
-    if "--write" in argv:
-        named = [Path(a).resolve() for a in argv if a != "--write"]
+    ap = argparse.ArgumentParser(description="Check every quoted figure against its source.")
+    ap.add_argument("--write", nargs="*", metavar="FILE", default=None,
+                    help="refresh the include blocks (of FILE ..., else of every page) first")  # fmt: skip
+    args = ap.parse_args(argv)
+    if args.write is not None:
+        named = [Path(a).resolve() for a in args.write]
         for f in named or doc_files():
             if write_includes(f):
                 print(f"refreshed {f.relative_to(ROOT)}")
