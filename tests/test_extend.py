@@ -209,3 +209,19 @@ def test_liggghts_refuses_checkpoints(tmp_path):
             tiny(0.1), tmp_path / "r", engine="liggghts", progress=False, checkpoint_every=0.05
         )
     assert info.value.parameter == "checkpoint_every"
+
+
+@pytest.mark.liggghts
+def test_extend_refuses_the_run_of_an_engine_that_cannot_restart(tmp_path):
+    if shutil.which("liggghts") is None:
+        pytest.skip("LIGGGHTS is not installed")
+    run = run_scene(tiny(0.05), tmp_path / "r", engine="liggghts", progress=False)
+    before = digest(run.path / "meta.json")
+    with pytest.raises(ConfigError) as info:
+        extend_run(run.path, 0.1)
+    assert info.value.parameter == "path"
+    # which engine cannot, why, and which can: the capability's text, from the registry
+    assert "extending it needs the lammps engine (the liggghts engine runs its whole deck" in str(
+        info.value
+    )
+    assert digest(run.path / "meta.json") == before

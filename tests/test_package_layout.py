@@ -143,11 +143,6 @@ def test_every_module_has_a_stage() -> None:
     assert not missing, f"units with no stage in STAGES: {missing}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="engine/stop_rule.py still imports analysis.rise: the engines-by-capability "
-    "change moves the rule to the run stage and hands it to the engine",
-)
 def test_imports_point_down_the_stages() -> None:
     """No stage imports a later one, and two stages never import each other: the
     folder-level graph has no loop."""
@@ -161,8 +156,10 @@ def test_imports_point_down_the_stages() -> None:
 
 
 def test_the_stage_check_finds_an_upward_import() -> None:
-    assert RANK[_unit("vibroseg.engine.stop_rule")] < RANK[_unit("vibroseg.analysis.rise")]
+    assert RANK[_unit("vibroseg.engine.lammps_driver")] < RANK[_unit("vibroseg.analysis.rise")]
     assert RANK[_unit("vibroseg.stats")] < RANK[_unit("vibroseg.fitting.alpha")]
+    # the run-length rule reads the analysis' rise rule, so it sits above it, in the run stage
+    assert RANK[_unit("vibroseg.run.stop_rule")] > RANK[_unit("vibroseg.analysis.rise")]
 
 
 def _all_imports(path: Path) -> set[str]:

@@ -1,4 +1,4 @@
-"""The run-length rule (``numerics.stop_rule``, vibroseg.engine.stop_rule): the decision
+"""The run-length rule (``numerics.stop_rule``, vibroseg.run.stop_rule): the decision
 on synthetic trajectories, the scene switch, and real LAMMPS runs of the tiny bed that
 end early and record why."""
 
@@ -18,8 +18,8 @@ from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.executor import sweep
 from vibroseg.constants import TRAJECTORY_COLUMNS
 from vibroseg.engine import get_engine
-from vibroseg.engine import stop_rule as sr
 from vibroseg.errors import ConfigError
+from vibroseg.run import stop_rule as sr
 from vibroseg.run.execute import run_scene
 from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir, SampleRecorder

@@ -125,7 +125,7 @@ class DataFile:
         return cls(
             title=title,
             n_types=n_types,
-            bounds=tuple(bounds),
+            bounds=(bounds[0], bounds[1], bounds[2], bounds[3], bounds[4], bounds[5]),
             type=np.array([int(w[1]) for w in atoms], dtype=np.int64),
             diameter=col[:, 0],
             density=col[:, 1],

@@ -23,7 +23,13 @@ from vibroseg.constants import (
     ENGINE_LOG_FILE,
     INITIAL_DATA_FILE,
 )
-from vibroseg.engine.base import LOG_TAIL_LINES, EngineResult, register
+from vibroseg.engine.base import (
+    LOG_TAIL_LINES,
+    Capabilities,
+    EngineResult,
+    StopRule,
+    register,
+)
 from vibroseg.engine.datafile import DataFile, log_tail
 from vibroseg.engine.lammps_deck import render_collision, render_lammps
 from vibroseg.engine.lammps_driver import Driver
@@ -230,11 +236,17 @@ class LammpsSession:
         return np.array([ptr[i] for i in range(n)])
 
 
-@register("lammps")
+@register
 class LammpsEngine:
-    """The main engine: LAMMPS in this process."""
+    """The main engine: LAMMPS in this process, driven sample by sample from Python
+    (:class:`vibroseg.engine.lammps_driver.Driver`), so it can do everything
+    :class:`~vibroseg.engine.base.Capabilities` names."""
 
     name = "lammps"
+    title = "LAMMPS"
+    capabilities = Capabilities(
+        in_process=True, restartable=True, stops_early=True, live_checks=True
+    )
 
     def info(self) -> dict[str, Any]:
         lammps = load_lammps()
@@ -264,15 +276,18 @@ class LammpsEngine:
         result: EngineResult,
         *,
         progress: bool,
+        stop_rule: StopRule[Any] | None = None,
         checkpoint_every: float = 0.0,
         restart: RestartPoint | None = None,
         final_stem: str = FINAL_STEM,
     ) -> None:
-        """Integrate ``scene`` (see :meth:`Engine.run`). ``checkpoint_every`` [s]
-        writes a restart point every so many simulated seconds (0: none);
-        ``restart`` continues from a restart point instead of the initial state
-        (``result.recorder`` then already holds the samples up to it); the restart
-        point at the end is written with the stem ``final_stem``."""
+        """Integrate ``scene`` (:meth:`Engine.run`, :meth:`StopsEarly.run`,
+        :meth:`Restartable.run`). ``stop_rule`` is checked at its check times and
+        may end the production run early; ``checkpoint_every`` [s] writes a restart
+        point every so many simulated seconds (0: none); ``restart`` continues from a
+        restart point instead of the initial state (``result.recorder`` then already
+        holds the samples up to it); the restart point at the end is written with the
+        stem ``final_stem``."""
         run_dir = Path(run_dir).resolve()
         deck_path = run_dir / DECK_FILE
         log = run_dir / ENGINE_LOG_FILE
@@ -291,6 +306,7 @@ class LammpsEngine:
             driver = Driver(scene, deck, schedule, session, result, progress)
             driver.folder, driver.checkpoint_every = run_dir, checkpoint_every
             driver.restart, driver.final_stem = restart, final_stem
+            driver.stop_rule = stop_rule
             driver.run()
 
     def collide(

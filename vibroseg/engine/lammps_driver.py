@@ -1,18 +1,18 @@
 """The driver of a LAMMPS bed run: the deck's stages, the samples, the stability
-checks and the restart points (vibroseg.engine.restart). It talks to LAMMPS only
-through :class:`vibroseg.engine.lammps.LammpsSession`."""
+checks, the restart points (vibroseg.engine.restart) and the checks of a run-length
+rule (:class:`vibroseg.engine.base.StopRule`, handed over by the run stage). It talks
+to LAMMPS only through :class:`vibroseg.engine.lammps.LammpsSession`."""
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from vibroseg.constants import KIND_LARGE, WALL_FLOOR, WALL_LEFT, WALL_LID, WALL_RIGHT
-from vibroseg.engine import stop_rule
-from vibroseg.engine.base import SETTLE_CHECK_STEPS, EngineResult
+from vibroseg.engine.base import SETTLE_CHECK_STEPS, EngineResult, StopRule
 from vibroseg.engine.lammps_deck import Deck, stress_average_layout
 from vibroseg.engine.restart import (
     FINAL_STEM,
@@ -55,7 +55,8 @@ class Driver:
         self.checkpoint_every = 0.0
         self.restart: RestartPoint | None = None
         self.final_stem = FINAL_STEM
-        self._stop_check: stop_rule.StopCheck | None = None
+        self.stop_rule: StopRule[Any] | None = None
+        self._stop_check: Any = None  # the rule's last decision
         self._n_checks = 0
         self._rows: list[np.ndarray] = []  # trajectory rows of the samples so far
 
@@ -112,13 +113,11 @@ class Driver:
         at or before each check time), those after ``current``; the checks up to
         ``current`` (a resumed run) are replayed on the samples so far, so the next
         check sees the previous one as an uninterrupted run would."""
-        if self.scene.numerics.stop_rule == stop_rule.STOP_RULES[0]:
+        if self.stop_rule is None:
             return set()
         dt = self.scene.numerics.timestep
         steps = self.schedule.sample_steps[self.schedule.sample_steps >= 0]
-        at = np.searchsorted(
-            steps * dt, stop_rule.check_times(self.scene.numerics.duration) + 1e-12
-        )
+        at = np.searchsorted(steps * dt, self.stop_rule.check_times() + 1e-12)
         chosen = sorted({int(steps[i - 1]) for i in at if i > 0})
         for step in (c for c in chosen if c <= current):
             self._stop_now(step, upto=True)
@@ -127,35 +126,29 @@ class Driver:
 
     def _stop_now(self, step: int, *, upto: bool = False) -> bool:
         """Check the run-length rule on the samples up to ``step``; True to end the run."""
+        assert self.stop_rule is not None
         rows = self._trajectory_so_far()
         if upto:
-            rows = rows[rows[:, 1] <= step]
-        sc = self.scene
-        check = stop_rule.decide_rows(
-            rows,
-            period=sc.period,
-            min_climb=sc.particles.d_small,
-            previous=self._stop_check,
-            duration=sc.numerics.duration,
-        )
+            rows = rows[np.asarray(self.result.recorder.step[: rows.shape[0]]) <= step]
+        check = self.stop_rule.decide(rows, self._stop_check)
         self._stop_check = check
         self._n_checks += 1
         self.result.stop = self._stop_record(step if check.stop else None)
         return check.stop
 
     def _trajectory_so_far(self) -> np.ndarray:
-        """The rule's rows (``stop_rule.heights``) of the samples so far, built from the
+        """The rule's rows (:meth:`StopRule.rows`) of the samples so far, built from the
         new samples only (stacking every position at each check cost about 5 % of a run)."""
+        assert self.stop_rule is not None
         rec = self.result.recorder
         done = sum(r.shape[0] for r in self._rows)
         if len(rec) > done:
-            self._rows.append(stop_rule.heights(rec, done))
-        return np.concatenate(self._rows) if self._rows else np.zeros((0, 4))
+            self._rows.append(self.stop_rule.rows(rec, done))
+        return np.concatenate(self._rows)
 
-    def _stop_record(self, step: int | None) -> dict:
-        return stop_rule.record(
-            self.scene.numerics.stop_rule, self._stop_check, step=step, n_checks=self._n_checks
-        )
+    def _stop_record(self, step: int | None) -> dict[str, Any]:
+        assert self.stop_rule is not None
+        return self.stop_rule.record(self._stop_check, step=step, n_checks=self._n_checks)
 
     def _settle(self, bar: SimProgress, start: float) -> None:
         dt = self.scene.numerics.timestep

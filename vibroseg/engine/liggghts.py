@@ -31,7 +31,7 @@ from vibroseg.constants import (
     WALL_FLOOR,
     WALL_LID,
 )
-from vibroseg.engine.base import LOG_TAIL_LINES, EngineResult, register
+from vibroseg.engine.base import LOG_TAIL_LINES, Capabilities, EngineResult, register
 from vibroseg.engine.datafile import DataFile, DumpFrame, last_command, log_tail, read_dump
 from vibroseg.engine.liggghts_deck import (
     DUMP_FILES,
@@ -43,7 +43,6 @@ from vibroseg.engine.liggghts_deck import (
 )
 from vibroseg.engine.stability import check_sample, check_thermo
 from vibroseg.errors import (
-    ConfigError,
     EngineError,
     EngineNotFoundError,
     UnstableRunError,
@@ -221,11 +220,21 @@ def contacts(
 
 
 # ----------------------------------------------------------------------- engine
-@register("liggghts")
+@register
 class LiggghtsEngine:
-    """The cross-check engine: LIGGGHTS in a subprocess."""
+    """The cross-check engine: LIGGGHTS in a subprocess, which runs the whole deck
+    (settling and production) at once: no restart points, no early end, and the
+    samples are checked once it has written them (its thermo output is watched live)."""
 
     name = "liggghts"
+    title = "LIGGGHTS"
+    capabilities = Capabilities(
+        in_process=False,
+        restartable=False,
+        stops_early=False,
+        live_checks=False,
+        limitation="runs its whole deck in one process",
+    )
 
     def __init__(self, executable: str | None = None) -> None:
         self._executable = executable
@@ -268,16 +277,9 @@ class LiggghtsEngine:
         result: EngineResult,
         *,
         progress: bool,
-        checkpoint_every: float = 0.0,
-        restart: Any = None,
-        **_: Any,
     ) -> None:
-        if checkpoint_every or restart is not None:
-            raise ConfigError(
-                "checkpoints and extending a run need the lammps engine; the liggghts "
-                "engine runs a whole deck in one process (docs/long-runs.md)",
-                parameter="checkpoint_every" if checkpoint_every else "engine",
-            )
+        """Integrate ``scene`` (:meth:`Engine.run`) in one LIGGGHTS process, then turn
+        its snapshots into the samples."""
         run_dir = Path(run_dir)
         deck = render_liggghts(scene)
         exe = self.executable

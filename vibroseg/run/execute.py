@@ -34,11 +34,12 @@ from vibroseg.constants import (
     STATUS_UNSTABLE,
     TRAJECTORY_COLUMNS,
 )
-from vibroseg.engine import EngineResult, get_engine
+from vibroseg.engine import DEFAULT_ENGINE, Engine, EngineResult, get_engine, run_options
 from vibroseg.engine.datafile import write_data_file
-from vibroseg.engine.restart import clear_checkpoints, last_checkpoint
+from vibroseg.engine.restart import RestartPoint, clear_checkpoints, last_checkpoint
 from vibroseg.engine.stability import limits as stability_limits
 from vibroseg.errors import ConfigError, EngineError, UnstableRunError
+from vibroseg.run import stop_rule
 from vibroseg.rundir import (
     PROGRESS_FILE,
     RunDir,
@@ -108,7 +109,7 @@ def run_scene(
     scene: Scene,
     out: str | Path,
     *,
-    engine: str = "lammps",
+    engine: str = DEFAULT_ENGINE,
     progress: bool = True,
     overwrite: bool = False,
     extra_meta: dict[str, Any] | None = None,
@@ -126,6 +127,9 @@ def run_scene(
     ``checkpoint_every`` [s of simulated time] writes a restart point that often
     (0: never); with ``resume``, a run directory of the same run id that was cut
     off after a checkpoint is continued from its last one instead of being redone.
+    The scene's run-length rule (``numerics.stop_rule``, :mod:`vibroseg.run.stop_rule`)
+    is handed to the engine. Both need an engine that can (its ``capabilities``:
+    ``stops_early``, ``restartable``); ConfigError otherwise.
 
     Raises
     ------
@@ -134,29 +138,19 @@ def run_scene(
     KeyboardInterrupt
         After recording status ``interrupted``.
     """
-    if scene.numerics.stop_rule != "off" and engine != "lammps":
-        raise ConfigError(
-            f"numerics.stop_rule={scene.numerics.stop_rule!r} needs the lammps engine (the "
-            f"{engine} engine runs its whole deck in one process and cannot end it early); "
-            "give 'off'",
-            parameter="numerics.stop_rule",
-        )
-    eng = get_engine(engine)
-    info = eng.info()
-    deck_text = eng.render(scene)
-    rid = run_id(scene, info, deck_text)
     if not (isinstance(checkpoint_every, int | float) and checkpoint_every >= 0):
         raise ConfigError(
             f"checkpoint_every must be a number of seconds >= 0 (0: no checkpoints); "
             f"got {checkpoint_every!r}",
             parameter="checkpoint_every",
         )
-    if checkpoint_every and engine != "lammps":
-        raise ConfigError(
-            f"checkpoint_every needs the lammps engine (the {engine} engine runs its whole "
-            "deck in one process and cannot restart); give 0",
-            parameter="checkpoint_every",
-        )
+    eng = get_engine(engine)
+    rule = stop_rule.for_scene(scene)
+    # what the engine cannot do is refused before it is probed (info may start it)
+    options = run_options(eng, stop_rule=rule, checkpoint_every=checkpoint_every)
+    info = eng.info()
+    deck_text = eng.render(scene)
+    rid = run_id(scene, info, deck_text)
     point, old = (last_checkpoint(Path(out)), RunDir.read_meta(out)) if resume else (None, None)
     if (
         point is not None
@@ -164,7 +158,8 @@ def run_scene(
         and old.get("run_id") == rid
         and old.get("status") != STATUS_COMPLETE
     ):
-        return _resume(scene, Path(out).resolve(), eng, old, point, progress, checkpoint_every)
+        options = run_options(eng, stop_rule=rule, checkpoint_every=checkpoint_every, restart=point)
+        return _resume(scene, Path(out).resolve(), eng, old, point, progress, options)
     run_dir = prepare_run_dir(out, overwrite=overwrite)
     schedule = Schedule.for_scene(scene)
     meta: dict[str, Any] = {
@@ -198,50 +193,50 @@ def run_scene(
     atomic_write_json(run_dir / META_FILE, meta)
     write_data_file(make_initial_state(scene), run_dir / INITIAL_DATA_FILE)
     result = EngineResult(recorder=SampleRecorder(np.zeros(0), np.zeros(0), np.zeros(0, np.int8)))
-    _integrate(
-        scene,
-        run_dir,
-        eng,
-        engine,
-        meta,
-        result,
-        progress,
-        probe_forced_timestep,
-        checkpoint_every=checkpoint_every,
-    )
+    _integrate(scene, run_dir, eng, meta, result, progress, probe_forced_timestep, options)
     return RunDir(run_dir)
 
 
-def _resume(scene, run_dir, eng, meta, point, progress, checkpoint_every) -> RunDir:
-    """Continue the cut-off run in ``run_dir`` from its checkpoint ``point``."""
+def _resume(
+    scene: Scene,
+    run_dir: Path,
+    eng: Engine,
+    meta: dict[str, Any],
+    point: RestartPoint,
+    progress: bool,
+    options: dict[str, Any],
+) -> RunDir:
+    """Continue the cut-off run in ``run_dir`` from its checkpoint ``point``; ``options``
+    are the engine's run options (:func:`vibroseg.engine.run_options`), ``point`` in
+    them."""
     meta = dict(meta)
     meta.setdefault("resumed", []).append({"step": point.step, "at": _now()})
     meta.update(status=STATUS_RUNNING, reason=None, host=socket.gethostname(), pid=os.getpid())
     atomic_write_json(run_dir / META_FILE, meta)
+    assert point.samples is not None  # a checkpoint holds the samples up to it
     rec = SampleRecorder.from_arrays(point.samples, periodic_width=scene.periodic_width)
     result = EngineResult(recorder=rec)
-    _integrate(
-        scene,
-        run_dir,
-        eng,
-        meta["engine"]["name"],
-        meta,
-        result,
-        progress,
-        True,
-        checkpoint_every=checkpoint_every,
-        restart=point,
-    )
+    _integrate(scene, run_dir, eng, meta, result, progress, True, options)
     return RunDir(run_dir)
 
 
-def _integrate(scene, run_dir, eng, engine, meta, result, progress, probe, **engine_kw) -> None:
-    """Run the engine and record the outcome (meta.json last, whatever happens)."""
+def _integrate(
+    scene: Scene,
+    run_dir: Path,
+    eng: Engine,
+    meta: dict[str, Any],
+    result: EngineResult,
+    progress: bool,
+    probe: bool,
+    options: dict[str, Any],
+) -> None:
+    """Run the engine with its run ``options`` and record the outcome (meta.json last,
+    whatever happens)."""
     status, reason = STATUS_FAILED, None
     try:
-        eng.run(scene, run_dir, result, progress=progress, **engine_kw)
+        eng.run(scene, run_dir, result, progress=progress, **options)
         if probe and is_forced(scene):
-            meta["timestep_probe"] = probe_forced_timestep_run(scene, engine, result.recorder)
+            meta["timestep_probe"] = probe_forced_timestep_run(scene, eng.name, result.recorder)
         status = STATUS_COMPLETE
     except UnstableRunError as exc:
         status, reason = STATUS_UNSTABLE, str(exc)

@@ -1,7 +1,7 @@
 """Continue a complete run in place for more simulated time (``vibroseg extend``).
 
-The LAMMPS engine leaves a restart point ``final`` at the end of every run
-(:mod:`vibroseg.engine.restart`). Extending reads it, integrates the extra time
+A restartable engine (``capabilities.restartable``: LAMMPS) leaves a restart point
+``final`` at the end of every run (:mod:`vibroseg.engine.restart`). Extending reads it, integrates the extra time
 with the same sampling schedule (the schedule of the longer duration, whose
 first samples are the run's own), and replaces ``samples.npz``,
 ``trajectory.csv`` and the restart point with the continued series. The new
@@ -19,6 +19,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from vibroseg.analysis import AnalysisOptions, analyze
 from vibroseg.constants import (
     FORCES_FILE,
@@ -27,11 +29,12 @@ from vibroseg.constants import (
     SAMPLES_FILE,
     TRAJECTORY_FILE,
 )
-from vibroseg.engine import EngineResult, get_engine
+from vibroseg.engine import Engine, EngineResult, engine_names, get_engine, require, run_options
 from vibroseg.engine.restart import FINAL_STEM, read_point, restart_paths
 from vibroseg.errors import ConfigError
 from vibroseg.run.execute import lineage, rise_record, run_id
 from vibroseg.rundir import PROGRESS_FILE, RunDir, SampleRecorder, commit_files
+from vibroseg.scene.model import Scene
 from vibroseg.scene.schedule import Schedule
 from vibroseg.viz.figures import save_profile
 
@@ -51,7 +54,7 @@ def extend_run(
 
     Parameters
     ----------
-    path : a complete run directory written by the LAMMPS engine.
+    path : a complete run directory written by a restartable engine.
     duration : the new total duration [s]; longer than the run's.
     analysis : options of the analysis redone afterwards (default: those the run's
         forces.json recorded, else the defaults).
@@ -60,7 +63,8 @@ def extend_run(
     ------
     ConfigError
         (parameter ``duration``) not longer than the run; (``path``) not a complete
-        run, not a LAMMPS run, no restart point, or another engine version.
+        run, not the run of a restartable engine, no restart point, or another engine
+        version.
     UnstableRunError, EngineError
         When the continuation fails; the run directory is then as it was.
     """
@@ -85,11 +89,21 @@ def extend_run(
             parameter="path",
         )
     engine = rd.meta["engine"]["name"]
-    if engine != "lammps":
+    if engine not in engine_names():
         raise ConfigError(
-            f"run directory {rd.path}: only lammps runs can be extended; this is {engine}",
+            f"run directory {rd.path} was run with engine {engine!r}, which this vibroseg "
+            f"does not have (it has {', '.join(engine_names())})",
             parameter="path",
         )
+    eng = get_engine(engine)
+    require(
+        eng,
+        "restartable",
+        needs=f"run directory {rd.path}: extending it",
+        cannot="restart",
+        instead="rerun it with a longer numerics.duration",
+        parameter="path",
+    )
     point = read_point(rd.path, FINAL_STEM)
     if point is None:
         raise ConfigError(
@@ -97,15 +111,15 @@ def extend_run(
             f"{FINAL_STEM}.state.npz): it was written before vibroseg kept them; rerun it",
             parameter="path",
         )
-    eng = get_engine(engine)
     info = eng.info()
     if info.get("version") != rd.meta["engine"].get("version"):
         raise ConfigError(
-            f"run directory {rd.path} was run with LAMMPS {rd.meta['engine'].get('version')}, this is "
-            f"{info.get('version')}: a continuation would mix two engines; rerun it",
+            f"run directory {rd.path} was run with {eng.title} "
+            f"{rd.meta['engine'].get('version')}, this is {info.get('version')}: a "
+            "continuation would mix two engines; rerun it",
             parameter="path",
         )
-    options = _options(rd, analysis)
+    analysis_options = _options(rd, analysis)
     for stale in rd.path.glob(f"*{TEMP}*"):  # left by an extension that was killed
         stale.unlink()
     new = scene.with_overrides({"numerics.duration": float(duration)})
@@ -113,13 +127,14 @@ def extend_run(
     result = EngineResult(recorder=rec)
     started = _now()
     try:
-        eng.run(new, rd.path, result, progress=progress, restart=point, final_stem=_TEMP_STEM)
+        options = run_options(eng, restart=point, final_stem=_TEMP_STEM)
+        eng.run(new, rd.path, result, progress=progress, **options)
         rows = rec.write(rd.path, suffix=TEMP)
     except BaseException:
         for stale in rd.path.glob(f"*{TEMP}*"):
             stale.unlink()
         raise
-    meta = _extended_meta(rd.meta, new, info, eng.render(new), result, rows, started, old)
+    meta = _extended_meta(rd.meta, new, eng, info, result, rows, started, old)
     final_restart, final_state = restart_paths(rd.path, FINAL_STEM)
     tmp_restart, tmp_state = restart_paths(rd.path, _TEMP_STEM)
     commit_files(
@@ -134,9 +149,9 @@ def extend_run(
         remove=(FORCES_FILE, PROFILE_FILE, PROFILE_FIGURE),
     )
     (rd.path / PROGRESS_FILE).unlink(missing_ok=True)
-    analysis = analyze(rd.path, options)
-    analysis.write()
-    save_profile(analysis)
+    redone = analyze(rd.path, analysis_options)
+    redone.write()
+    save_profile(redone)
     return RunDir(rd.path)
 
 
@@ -146,7 +161,7 @@ def _options(rd: RunDir, analysis: AnalysisOptions | dict[str, Any] | None) -> A
     if analysis is None:
         recorded = (RunDir.read_forces(rd.path) or {}).get("options")
         analysis = recorded if isinstance(recorded, dict) else {}
-    opts = {k: tuple(v) if isinstance(v, list) else v for k, v in analysis.items()}
+    opts: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in analysis.items()}
     try:
         return AnalysisOptions(**opts)
     except TypeError:  # recorded by another vibroseg version: take the defaults
@@ -155,11 +170,11 @@ def _options(rd: RunDir, analysis: AnalysisOptions | dict[str, Any] | None) -> A
 
 def _extended_meta(
     meta: dict[str, Any],
-    scene: Any,
+    scene: Scene,
+    eng: Engine,
     info: dict[str, Any],
-    deck_text: str,
     result: EngineResult,
-    rows: Any,
+    rows: np.ndarray,
     started: str,
     old_duration: float,
 ) -> dict[str, Any]:
@@ -188,8 +203,8 @@ def _extended_meta(
         scene=scene.to_dict(),
         scene_hash=scene.scene_hash(),
         derived=scene.derived(),
-        run_id=run_id(scene, info, deck_text),
-        lineage=lineage(scene, info, "lammps"),
+        run_id=run_id(scene, info, eng.render(scene)),
+        lineage=lineage(scene, info, eng.name),
         n_steps=n_steps,
         wall_time_s=wall,
         cpu_time_s=cpu,

@@ -130,7 +130,7 @@ class Vibration:
         positive("vibration.frequency", self.frequency)
 
 
-#: The values of ``numerics.stop_rule`` (vibroseg.engine.stop_rule), ``off`` first.
+#: The values of ``numerics.stop_rule`` (vibroseg.run.stop_rule), ``off`` first.
 STOP_RULES = ("off", "plateau")
 
 
@@ -157,7 +157,7 @@ class Numerics:
     that many steps over each cycle (docs/analysis.md, "Engine-averaged slab stress");
     needs ``samples_per_cycle >= 2``; 0 (default): off, as ``dump_every``.
     ``stop_rule`` ends the vibrated run early when the run-length rule says so
-    (vibroseg.engine.stop_rule, docs/long-runs.md): ``"off"`` (default: run the whole
+    (vibroseg.run.stop_rule, docs/long-runs.md): ``"off"`` (default: run the whole
     ``duration``; left out of :meth:`Scene.to_dict`) or ``"plateau"`` (end once the
     intruder's rise window is closed on its plateau at the free surface, or once it has
     not climbed by the rule's no-rise time); ``duration`` is then the longest run.

@@ -23,25 +23,33 @@ the vibrated run from :data:`MIN_TIME` on), and ends the run at the first check 
 Because the decision is the analysis' rule on the same samples, the analysis of the
 shortened run sees the window the rule saw. The parameters are fixed for the rule's
 name (a change would be a new name, so a run id always means one rule); they are
-recorded in meta.json with the check that fired (:func:`rule_record`). The evidence
+recorded in meta.json with the check that fired (:func:`record`). The evidence
 that chose them: docs/results/run-length/.
+
+The rule sits in the run stage because it is the analysis' rule: the engine does not
+know it. :func:`for_scene` gives the scene's rule (a :class:`PlateauRule`, None when
+``numerics.stop_rule`` is ``off``), which :func:`vibroseg.run.execute.run_scene` hands
+to an engine that can stop early; the engine asks it what
+:class:`vibroseg.engine.base.StopRule` defines (check times, rows, decision, record).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from vibroseg.analysis.rise import END_FRACTION, height_cycle_means, planned_cycles, rise_speed
 from vibroseg.rundir import SampleRecorder
+from vibroseg.scene.model import Scene
 from vibroseg.scene.sections import STOP_RULES
 from vibroseg.stats import autocorrelation_time
 
 __all__ = [
-    "STOP_RULES", "StopCheck", "check_times", "decide", "decide_rows", "heights", "record",
-    "replay",
+    "STOP_RULES", "PlateauRule", "StopCheck", "check_times", "decide", "decide_rows",
+    "for_scene", "heights", "record", "replay",
 ]  # fmt: skip
 #: Simulated time between two checks [s].
 CHECK_EVERY = 0.5
@@ -79,7 +87,7 @@ class StopCheck:
     window: tuple[float, float] | None
     n_effective: float | None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
@@ -119,7 +127,7 @@ def decide(
     r = rise_speed(
         t, y, period, min_climb=min_climb, bed_com=bed_com, planned_cycles=planned_cycles
     )
-    window = tuple(r.window) if r.window is not None else None
+    window = r.window
     if r.status == "did_not_rise":
         return StopCheck(now, now >= NO_RISE_TIME - 1e-9, "no_rise", r.status, None, None)
     if r.status not in CLIMBED or window is None:
@@ -176,23 +184,25 @@ def decide_rows(
     )  # fmt: skip
 
 
-def record(rule: str, check: StopCheck | None, *, step: int | None, n_checks: int) -> dict:
+def record(
+    rule: str, check: StopCheck | None, *, step: int | None, n_checks: int
+) -> dict[str, Any]:
     """What meta.json records of the rule (key ``stop_rule``): the rule, its parameters,
     the check that fired (or the last one made, when the run went its whole duration),
     ``stopped_at_s`` and ``stop_reason`` (None both when it did not fire)."""
-    fired = check is not None and check.stop
+    fired = check if check is not None and check.stop else None
     return {
         "rule": rule,
         "parameters": parameters(),
-        "stopped_at_s": check.t if fired else None,
-        "stop_reason": check.reason if fired else None,
+        "stopped_at_s": fired.t if fired else None,
+        "stop_reason": fired.reason if fired else None,
         "stop_step": step if fired else None,
         "n_checks": n_checks,
         "check": check.to_dict() if check is not None else None,
     }
 
 
-def parameters() -> dict:
+def parameters() -> dict[str, float]:
     """The rule's fixed parameters (recorded in meta.json)."""
     return {
         "check_every_s": CHECK_EVERY,
@@ -225,3 +235,56 @@ def replay(
         if prev.stop:
             return prev
     return None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlateauRule:
+    """The rule ``plateau`` for one scene: a bed of vibration period ``period`` [s] whose
+    small grains are ``min_climb`` [m] across, scheduled for ``duration`` [s] of
+    vibration. What an engine asks of it is :class:`vibroseg.engine.base.StopRule`."""
+
+    period: float
+    min_climb: float
+    duration: float
+    #: The rule's name in ``numerics.stop_rule``.
+    name: ClassVar[str] = STOP_RULES[1]
+
+    @classmethod
+    def for_scene(cls, scene: Scene) -> PlateauRule:
+        return cls(
+            period=scene.period,
+            min_climb=scene.particles.d_small,
+            duration=scene.numerics.duration,
+        )
+
+    def check_times(self) -> np.ndarray:
+        """:func:`check_times` of the scheduled duration [s]."""
+        return check_times(self.duration)
+
+    def rows(self, recorder: SampleRecorder, start: int) -> np.ndarray:
+        """:func:`heights`: rows of :data:`HEIGHT_COLUMNS`."""
+        return heights(recorder, start)
+
+    def decide(self, rows: np.ndarray, previous: StopCheck | None) -> StopCheck:
+        """:func:`decide_rows` on the rows of the samples so far."""
+        return decide_rows(
+            rows,
+            period=self.period,
+            min_climb=self.min_climb,
+            previous=previous,
+            duration=self.duration,
+        )
+
+    def record(self, last: StopCheck | None, *, step: int | None, n_checks: int) -> dict[str, Any]:
+        """:func:`record` of this rule."""
+        return record(self.name, last, step=step, n_checks=n_checks)
+
+
+def for_scene(scene: Scene) -> PlateauRule | None:
+    """The run-length rule of ``scene`` (``numerics.stop_rule``), None when it is off."""
+    rule = scene.numerics.stop_rule
+    if rule == STOP_RULES[0]:
+        return None
+    if rule == PlateauRule.name:
+        return PlateauRule.for_scene(scene)
+    raise ValueError(f"no run-length rule {rule!r}")  # the scene validates its choices
