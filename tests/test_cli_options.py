@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from vibroseg.campaign import EXECUTORS
 from vibroseg.cli import COMMANDS, CONTEXT_SETTINGS, cli
 from vibroseg.cli.options import FLAGS, error_message
-from vibroseg.constants import ENGINES
+from vibroseg.engine import engine_names
 from vibroseg.errors import ConfigError, FitError
 from vibroseg.scene.io import PRESETS
 
@@ -61,7 +61,7 @@ def test_every_flag_in_the_table_exists() -> None:
 
 def test_choices_come_from_the_library() -> None:
     assert list(_option(_command("run"), "--preset").type.choices) == list(PRESETS)
-    assert list(_option(_command("run"), "--engine").type.choices) == list(ENGINES)
+    assert list(_option(_command("run"), "--engine").type.choices) == list(engine_names())
     assert list(_option(_command("sweep"), "--executor").type.choices) == list(EXECUTORS)
 
 

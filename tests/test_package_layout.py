@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from vibroseg.engine import engine_names
+
 PACKAGE = Path(__file__).resolve().parents[1] / "vibroseg"
 MAX_LINES = 500
 #: a command-line flag: two dashes and a letter, not part of a longer dash run
@@ -248,3 +250,32 @@ def test_nothing_names_a_path_outside_the_package() -> None:
         and re.search(r"\.\./shared|(?<![\w-])shared/", path.read_text(errors="replace"))
     ]
     assert not found, f"files naming ../shared or shared/: {found}"
+
+
+def _engine_names_in(tree: ast.Module) -> list[ast.Constant]:
+    """The string literals (docstrings excepted) that spell a registered engine's name
+    as a word: ``"lammps"``, ``"needs the lammps engine"``; not the file formats
+    ``"lammps-dump"`` or ``".lammpstrj"``, nor the product's name in prose (``LAMMPS``)."""
+    names = "|".join(re.escape(n) for n in engine_names())
+    word = re.compile(rf"(?<![\w.-])({names})(?![\w-])")
+    return [node for node in _string_constants(tree) if word.search(node.value)]
+
+
+def test_the_engine_name_check_finds_a_name() -> None:
+    found = _engine_names_in(ast.parse('a = "lammps"\nb = f"needs the liggghts engine, not {a}"\n'))
+    assert [n.value for n in found] == ["lammps", "needs the liggghts engine, not "]
+    assert not _engine_names_in(ast.parse('f = ("lammps-dump", "x.lammpstrj", "LAMMPS")'))
+    assert not _engine_names_in(ast.parse('def f():\n    """Runs on lammps."""\n'))
+
+
+def test_engine_names_only_in_the_engine_package() -> None:
+    """Outside vibroseg/engine/ an engine is known by what it can do (its
+    ``capabilities``) and named only through the registry (``engine_names``,
+    ``DEFAULT_ENGINE``, ``Engine.name``, ``Engine.title``): no string spells one."""
+    found = [
+        f"{_relative(path)}:{node.lineno}: {node.value!r}"
+        for module, path in MODULES.items()
+        if not module.startswith("vibroseg.engine")
+        for node in _engine_names_in(_tree(path))
+    ]
+    assert not found, "engine names outside vibroseg/engine/:\n" + "\n".join(found)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-#: The DEM engines vibroseg can drive (vibroseg.engine.get_engine).
-ENGINES = ("lammps", "liggghts")
-
 #: Standard gravity [m/s^2]; the decks and the analysis use the same value.
 GRAVITY = 9.81
 

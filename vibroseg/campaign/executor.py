@@ -70,7 +70,7 @@ def probe_engine(engine: str) -> dict[str, Any]:
 
 def default_analyze(run_dir: Path, options: dict[str, Any]) -> None:
     """Write ``run_dir/forces.json`` with the project's analysis (``vibroseg analyze``)."""
-    opts = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items()}
+    opts: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in options.items()}
     analysis = analyze(run_dir, AnalysisOptions(**opts))
     analysis.write()
     save_profile(analysis)
@@ -124,9 +124,6 @@ def execute_task(
     return {"status": STATUS_COMPLETE, "reason": None}
 
 
-#: Engines that run inside the worker process (LAMMPS through its library); the others
-#: (LIGGGHTS) run a subprocess of their own.
-IN_PROCESS_ENGINES = ("lammps",)
 _ENGINE_LOCK = threading.Lock()
 
 
@@ -139,10 +136,11 @@ class _NoLock:
 
 
 def _engine_lock(engine: str) -> threading.Lock | _NoLock:
-    """One in-process engine at a time per process: a Dask worker with several threads
-    runs its LAMMPS runs one after the other (docs/hpc.md, "Threads"); analyses and
-    subprocess engines still overlap."""
-    return _ENGINE_LOCK if engine in IN_PROCESS_ENGINES else _NoLock()
+    """One in-process engine (``capabilities.in_process``: LAMMPS, through its library)
+    at a time per process: a Dask worker with several threads runs its LAMMPS runs one
+    after the other (docs/hpc.md, "Threads"); analyses and engines in a subprocess of
+    their own (LIGGGHTS) still overlap."""
+    return _ENGINE_LOCK if get_engine(engine).capabilities.in_process else _NoLock()
 
 
 def _claimed(markers: str, token: str, fn: Callable[..., Any], *args: Any, **kw: Any) -> Any:

@@ -23,24 +23,24 @@ from typing import Any
 from vibroseg.campaign.directory import Campaign, run_state
 from vibroseg.campaign.spec import RunTask
 from vibroseg.constants import STATUS_COMPLETE
+from vibroseg.engine import get_engine
 from vibroseg.engine.restart import FINAL_STEM, restart_paths
 from vibroseg.run.execute import lineage, run_scene
 from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
 
-#: Engines whose runs can be resumed and extended.
-RESTARTABLE_ENGINES = ("lammps",)
-
 
 def plan_states(
     camp: Campaign, tasks: list[RunTask], engine: str
 ) -> tuple[dict[str, str], dict[str, str]]:
     """Each task's state (``done``, ``analyze``, ``unstable``, ``run``, ``resume``,
-    ``extend``) by run id, and for ``extend`` the directory to extend."""
+    ``extend``) by run id, and for ``extend`` the directory to extend. Runs of an
+    engine that cannot restart (``capabilities.restartable``) are never resumed nor
+    extended."""
     states = {t.run_id: run_state(camp.run_path(t)) for t in tasks}
     sources: dict[str, str] = {}
-    if engine not in RESTARTABLE_ENGINES:
+    if not get_engine(engine).capabilities.restartable:
         return {r: "run" if s == "resume" else s for r, s in states.items()}, sources
     missing = [t for t in tasks if states[t.run_id] == "run" and not camp.run_path(t).exists()]
     if not missing:

@@ -15,8 +15,7 @@ from typing import Any
 from vibroseg.campaign import axes as _axes
 from vibroseg.campaign import packaged as campaigns
 from vibroseg.campaign.cluster import JOBQUEUE_EXECUTORS, check_cluster_options
-from vibroseg.constants import ENGINES
-from vibroseg.engine import get_engine
+from vibroseg.engine import DEFAULT_ENGINE, engine_names, get_engine
 from vibroseg.errors import ConfigError
 from vibroseg.run.execute import run_id
 from vibroseg.scene.io import load_toml
@@ -122,7 +121,7 @@ class CampaignSpec:
     vary: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     analysis: dict[str, Any] = field(default_factory=dict)
     workers: int | None = None
-    engine: str = "lammps"
+    engine: str = DEFAULT_ENGINE
     executor: str = "local"
     scheduler: str | None = None
     scheduler_file: str | None = None
@@ -137,9 +136,9 @@ class CampaignSpec:
                 f"executor must be one of {', '.join(EXECUTORS)}; got {self.executor!r}",
                 parameter="executor",
             )
-        if self.engine not in ENGINES:
+        if self.engine not in engine_names():
             raise ConfigError(
-                f"engine must be one of {', '.join(ENGINES)}; got {self.engine!r}",
+                f"engine must be one of {', '.join(engine_names())}; got {self.engine!r}",
                 parameter="engine",
             )
         if self.workers is not None and not (isinstance(self.workers, int) and self.workers >= 1):
@@ -332,7 +331,7 @@ def plan_runs(
     seeds: Iterable[int],
     engine_info: dict[str, Any],
     *,
-    engine: str = "lammps",
+    engine: str = DEFAULT_ENGINE,
     role: str = ROLE_SWEEP,
     vary: Mapping[str, Sequence[Any]] | None = None,
 ) -> list[RunTask]:

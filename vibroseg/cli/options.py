@@ -3,7 +3,7 @@ library parameter.
 
 Flag names, types, choices and defaults are defined here and nowhere else in the
 CLI; choices and defaults come from the library's own constants (the presets
-from :mod:`vibroseg.scene.model`, the engines from :data:`vibroseg.constants.ENGINES`,
+from :mod:`vibroseg.scene.model`, the engines from the registry (:mod:`vibroseg.engine`),
 the executors and the k step from :mod:`vibroseg.campaign`). A command's help
 text may be given per command (``out(help=...)``) where the same flag means a
 different folder.
@@ -27,7 +27,7 @@ import click
 from vibroseg.campaign import DEFAULT_K_STEP, EXECUTORS
 from vibroseg.campaign.spec import DEFAULT_RETRIES
 from vibroseg.cli import CONTEXT_SETTINGS
-from vibroseg.constants import ENGINES
+from vibroseg.engine import DEFAULT_ENGINE, engine_names
 from vibroseg.errors import VibrosegError
 from vibroseg.scene.io import PRESETS, load_toml, parse_assignment
 from vibroseg.scene.model import Scene
@@ -209,12 +209,12 @@ def duration(help: str = "Vibrated time [s].") -> Decorator:
     )
 
 
-def engine(default: str | None = ENGINES[0], help: str = "DEM engine.") -> Decorator:
+def engine(default: str | None = DEFAULT_ENGINE, help: str = "DEM engine.") -> Decorator:
     return click.option(
         "--engine",
-        type=click.Choice(ENGINES),
+        type=click.Choice(engine_names()),
         default=default,
-        show_default=True if default is not None else "the campaign file's, else lammps",
+        show_default=True if default is not None else f"the campaign file's, else {DEFAULT_ENGINE}",
         help=help,
     )
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vibroseg.engine import get_engine
+from vibroseg.engine import DEFAULT_ENGINE, get_engine
 from vibroseg.engine.datafile import DataFile
 from vibroseg.errors import ConfigError, EngineError
 from vibroseg.scene.initial import Z_HALF, Box, box_for
@@ -100,7 +100,7 @@ def restitution(
     scene: Scene,
     pair: str,
     *,
-    engine: str = "lammps",
+    engine: str = DEFAULT_ENGINE,
     folder: str | Path | None = None,
     gap: float = COLLISION_GAP,
     speed: float = COLLISION_SPEED,

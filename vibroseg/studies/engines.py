@@ -1,10 +1,13 @@
-"""LAMMPS against LIGGGHTS: two-body restitution per pair type, and the same bed runs
-(k values x seeds, identical starting states) on both engines, side by side.
+"""The default engine against the other registered one (LAMMPS against LIGGGHTS): the
+same bed runs (k values x seeds, identical starting states) on both engines, side by
+side.
 
 The bed comparison reads each run's rise (``meta.json["rise"]``: speed, equilibrium
 height) and, through :func:`vibroseg.analysis.analyze`, dp/dy and alpha; it reports
 means over seeds with 95 % Student-t intervals and says whether the engines agree
-(difference of the means within the combined interval, sqrt(h1^2 + h2^2)).
+(difference of the means within the combined interval, sqrt(h1^2 + h2^2)). The engines
+and the names shown for them come from the registry (:mod:`vibroseg.engine`); the
+columns of compare.csv are ``<engine>_mean``, ``<engine>_ci95``, ``<engine>_n``.
 """
 
 from __future__ import annotations
@@ -16,15 +19,14 @@ from typing import Any
 import pandas as pd
 
 from vibroseg.analysis import analyze
-from vibroseg.constants import ENGINES
-from vibroseg.errors import EngineError, UnstableRunError, VibrosegError
+from vibroseg.engine import DEFAULT_ENGINE, engine_names, get_engine
+from vibroseg.errors import ConfigError, EngineError, UnstableRunError, VibrosegError
 from vibroseg.progress import campaign_bar
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
 from vibroseg.stats import mean_ci
 from vibroseg.storage import atomic_write_text
-from vibroseg.studies.collision import restitution
 from vibroseg.viz import figures as plot
 
 RUNS_FILE = "runs.csv"
@@ -42,11 +44,16 @@ QUANTITIES = {
 }
 
 
-# ------------------------------------------------------------------ two-body collisions
-def restitution_liggghts(scene: Scene, pair: str, folder: str | Path) -> float:
-    """Restitution of ``pair`` measured on LIGGGHTS in ``folder``
-    (:func:`vibroseg.studies.collision.restitution` on engine ``liggghts``)."""
-    return restitution(scene, pair, engine="liggghts", folder=folder)
+def engine_pair() -> tuple[str, str]:
+    """The engines compared: the default one (the reference) and the other registered
+    one. ConfigError unless exactly two are registered."""
+    others = [e for e in engine_names() if e != DEFAULT_ENGINE]
+    if len(others) != 1:
+        raise ConfigError(
+            f"compare-engines compares {DEFAULT_ENGINE} with one other engine; "
+            f"registered: {', '.join(engine_names())}"
+        )
+    return DEFAULT_ENGINE, others[0]
 
 
 # ------------------------------------------------------------------ bed comparison
@@ -87,7 +94,7 @@ def run_pairs(
     a complete run directory already there is reused). One row per run."""
     out = Path(out).resolve()
     rows = []
-    jobs = [(k, s, e) for k in ks for s in seeds for e in ENGINES]
+    jobs = [(k, s, e) for k in ks for s in seeds for e in engine_pair()]
     with campaign_bar(len(jobs), enabled=progress) as bar:
         for k, seed, engine in jobs:
             over = {"particles.size_ratio": float(k), "numerics.seed": int(seed)}
@@ -116,18 +123,19 @@ def run_pairs(
 
 def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (k, quantity): each engine's mean, CI half-width and n, the difference
-    (LIGGGHTS - LAMMPS) and ``agree`` (|difference| <= sqrt(h1^2 + h2^2); None when an
-    interval is undefined)."""
+    (other engine - reference, :func:`engine_pair`: LIGGGHTS - LAMMPS) and ``agree``
+    (|difference| <= sqrt(h1^2 + h2^2); None when an interval is undefined)."""
+    ref, other = engine_pair()
     rows = []
     for k, group in runs.groupby("k"):
         for q in QUANTITIES:
             row: dict[str, Any] = {"k": k, "quantity": q}
-            for e in ENGINES:
+            for e in (ref, other):
                 col = group.loc[group["engine"] == e, q] if q in group else pd.Series([])
                 m, h, n = mean_ci(col.to_numpy(dtype=object))
                 row.update({f"{e}_mean": m, f"{e}_ci95": h, f"{e}_n": n})
-            diff = row["liggghts_mean"] - row["lammps_mean"]
-            comb = math.hypot(row["lammps_ci95"], row["liggghts_ci95"])
+            diff = row[f"{other}_mean"] - row[f"{ref}_mean"]
+            comb = math.hypot(row[f"{ref}_ci95"], row[f"{other}_ci95"])
             row["difference"] = diff
             row["agree"] = (
                 None
@@ -139,23 +147,28 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def markdown_table(summary: pd.DataFrame) -> str:
-    """The summary as a Markdown table (means ± 95 % half-widths, n in brackets)."""
+    """The summary as a Markdown table (means ± 95 % half-widths, n in brackets), one
+    column per engine under its title."""
 
     def cell(m: float, h: float, n: int) -> str:
         if not math.isfinite(m):
             return "n/a"
         return f"{m:.4g} ± {h:.2g} ({n})" if math.isfinite(h) else f"{m:.4g} ({n})"
 
+    pair = engine_pair()
+    titles = " | ".join(get_engine(e).title for e in pair)
     lines = [
-        "| k | quantity | LAMMPS | LIGGGHTS | difference | agree |",
+        f"| k | quantity | {titles} | difference | agree |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for r in summary.itertuples():
         agree = {True: "yes", False: "no"}.get(r.agree, "n/a")
         diff = f"{r.difference:.3g}" if math.isfinite(r.difference) else "n/a"
-        lammps = cell(r.lammps_mean, r.lammps_ci95, r.lammps_n)
-        liggghts = cell(r.liggghts_mean, r.liggghts_ci95, r.liggghts_n)
-        lines.append(f"| {r.k:g} | {r.quantity} | {lammps} | {liggghts} | {diff} | {agree} |")
+        cells = " | ".join(
+            cell(getattr(r, f"{e}_mean"), getattr(r, f"{e}_ci95"), getattr(r, f"{e}_n"))
+            for e in pair
+        )
+        lines.append(f"| {r.k:g} | {r.quantity} | {cells} | {diff} | {agree} |")
     return "\n".join(lines) + "\n"
 
 
@@ -176,12 +189,13 @@ def compare_engines(
     runs.to_csv(out / RUNS_FILE, index=False)
     summary = summarise(runs)
     summary.to_csv(out / SUMMARY_FILE, index=False)
+    ref, other = (get_engine(e).title for e in engine_pair())
     head = (
-        f"# LAMMPS vs LIGGGHTS\n\nk = {', '.join(f'{k:g}' for k in ks)}; seeds "
+        f"# {ref} vs {other}\n\nk = {', '.join(f'{k:g}' for k in ks)}; seeds "
         f"{', '.join(str(s) for s in seeds)}; identical initial states per (k, seed). "
         "Means over seeds ± 95 % Student-t half-width (n runs); agree: |difference| "
         "within the combined half-width sqrt(h1^2 + h2^2).\n\n"
     )
     atomic_write_text(out / MARKDOWN_FILE, head + markdown_table(summary))
-    plot.save(plot.engines_figure(summary, QUANTITIES), out / FIGURE_FILE)
+    plot.save(plot.engines_figure(summary, QUANTITIES, engine_pair()), out / FIGURE_FILE)
     return summary

@@ -217,19 +217,25 @@ def speed_figure(speed: pd.DataFrame | None, table2: pd.DataFrame):
 
 
 # ----------------------------------------------------------------- the studies
-def engines_figure(summary: pd.DataFrame, quantities: Mapping[str, str]):
-    """compare-engines: one panel per quantity, mean ± 95 % interval against k for
-    both engines (``summary``: quantity, k, <engine>_mean, <engine>_ci95)."""
+#: Markers of the engines in :func:`engines_figure`, in the order given.
+ENGINE_MARKERS = ("o", "s", "^", "D")
+
+
+def engines_figure(summary: pd.DataFrame, quantities: Mapping[str, str], engines: Sequence[str]):
+    """compare-engines: one panel per quantity, mean ± 95 % interval against k for each
+    of ``engines`` (``summary``: quantity, k, <engine>_mean, <engine>_ci95), side by
+    side 0.1 apart in k."""
     fig = _figure(figsize=(4 * len(quantities), 3.4))
     axes = fig.subplots(1, len(quantities), squeeze=False)[0]
+    shifts = [0.1 * (i - (len(engines) - 1) / 2) for i in range(len(engines))]
     for ax, q in zip(axes, quantities, strict=True):
         sub = summary[summary["quantity"] == q]
-        for e, dx, mk in (("lammps", -0.05, "o"), ("liggghts", 0.05, "s")):
+        for i, (e, dx) in enumerate(zip(engines, shifts, strict=True)):
             ax.errorbar(
                 sub["k"] + dx,
                 sub[f"{e}_mean"],
                 yerr=sub[f"{e}_ci95"].fillna(0.0),
-                fmt=mk,
+                fmt=ENGINE_MARKERS[i % len(ENGINE_MARKERS)],
                 capsize=3,
                 label=e,
             )
