@@ -255,6 +255,8 @@ def require(
     """Refuse (ConfigError for ``parameter``) what needs ``capability`` when ``engine``
     lacks it. The message says what ``needs`` it, the engines that can, why this one
     cannot (its ``limitation``) do what (``cannot``), and what to do ``instead``."""
+    if capability not in CAPABILITY_FLAGS:
+        raise ValueError(f"no capability {capability!r}; one of {', '.join(CAPABILITY_FLAGS)}")
     if getattr(engine.capabilities, capability):
         return
     able = engine_names(can=capability)

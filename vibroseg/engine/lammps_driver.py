@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from vibroseg.constants import KIND_LARGE, WALL_FLOOR, WALL_LEFT, WALL_LID, WALL_RIGHT
-from vibroseg.engine.base import SETTLE_CHECK_STEPS, EngineResult, StopRule
+from vibroseg.engine.base import SETTLE_CHECK_STEPS, EngineResult, StopDecision, StopRule
 from vibroseg.engine.lammps_deck import Deck, stress_average_layout
 from vibroseg.engine.restart import (
     FINAL_STEM,
@@ -56,7 +56,7 @@ class Driver:
         self.restart: RestartPoint | None = None
         self.final_stem = FINAL_STEM
         self.stop_rule: StopRule[Any] | None = None
-        self._stop_check: Any = None  # the rule's last decision
+        self._stop_check: StopDecision | None = None  # the rule's last decision
         self._n_checks = 0
         self._rows: list[np.ndarray] = []  # trajectory rows of the samples so far
 
