@@ -1,9 +1,9 @@
 """Continue a complete run in place for more simulated time (``vibroseg extend``).
 
 A restartable engine (``capabilities.restartable``: LAMMPS) leaves a restart point
-``final`` at the end of every run (:mod:`vibroseg.engine.restart`). Extending reads it, integrates the extra time
-with the same sampling schedule (the schedule of the longer duration, whose
-first samples are the run's own), and replaces ``samples.npz``,
+``final`` at the end of every run (:mod:`vibroseg.engine.restart`). Extending reads
+it, integrates the extra time with the same sampling schedule (the schedule of the
+longer duration, whose first samples are the run's own), and replaces ``samples.npz``,
 ``trajectory.csv`` and the restart point with the continued series. The new
 files are written under temporary names and put in place by
 :func:`vibroseg.rundir.commit_files`, meta.json last: an extension killed at any
