@@ -4,7 +4,7 @@
 
 For every complete run of the paper campaign (PAPER_CAMPAIGN: ``vibroseg sweep --campaign
 paper``) and of the 16 seeds at k = 6 (K6X16_CAMPAIGN: ``vibroseg sweep --campaign
-docs/results/precision-k6/k6x16.toml``), :func:`vibroseg.engine.stop_rule.replay` finds the check at which
+docs/results/precision-k6/k6x16.toml``), :func:`vibroseg.run.stop_rule.replay` finds the check at which
 the rule would have ended it. Each run that would have stopped is cut at that time (its
 samples.npz and trajectory.csv sliced, into a scratch copy) and analysed again; the full run
 is analysed with the same code, so the two differ only in the samples they hold. Both use
@@ -35,8 +35,8 @@ import pandas as pd
 from vibroseg.analysis import AnalysisOptions, analyze
 from vibroseg.analysis.rise import height_cycle_means, rise_speed
 from vibroseg.campaign.fit import climbed
-from vibroseg.engine import stop_rule
 from vibroseg.fitting import alpha_per_k
+from vibroseg.run import stop_rule
 from vibroseg.rundir import RunDir, format_trajectory
 from vibroseg.storage import atomic_write_json, atomic_write_text
 
@@ -337,7 +337,7 @@ def write_summary(runs: pd.DataFrame, table: pd.DataFrame) -> None:
         "",
         f"{REGENERATE}; code at commit "
         f'`{s["commit"]}`. The rule: `numerics.stop_rule = "plateau"` '
-        "(vibroseg/engine/stop_rule.py, docs/long-runs.md), parameters "
+        "(vibroseg/run/stop_rule.py, docs/long-runs.md), parameters "
         f"`{json.dumps(s['parameters'])}`.",
         "",
         "Each run is cut where the rule would have ended it and analysed again with the "
