@@ -20,7 +20,7 @@ from vibroseg.analysis import averaged as av
 from vibroseg.analysis import balance as bz
 from vibroseg.analysis import estimates as ez
 from vibroseg.analysis import forces as fz
-from vibroseg.analysis.core import _grid
+from vibroseg.analysis.prepare import slab_grid as _grid
 from vibroseg.analysis.profile import per_cycle_means
 from vibroseg.analysis.rise import height_cycle_means, rise_speed
 from vibroseg.analysis.steady import cycle_of_samples
@@ -61,7 +61,7 @@ def _empty_samples(path: Path) -> None:
 
 def test_the_rising_run_reaches_alpha_through_eqs_6_and_8_to_11() -> None:
     res = _analysis(lam=LAM)
-    f, sc = res.forces, res.run.scene
+    f, sc = res.forces.to_json(), res.run.scene
     assert (res.status, res.alpha) == ("ok", f["alpha"])
     assert f["rise_status"] == "rose" and f["U"] > 2 * f["U_err"] > 0
     D, d, g = sc.d_large, sc.particles.d_small, f["g"]
@@ -83,7 +83,7 @@ def test_the_rising_run_reaches_alpha_through_eqs_6_and_8_to_11() -> None:
     assert f["alpha"] == pytest.approx(m * g / net, rel=1e-12)
     assert 0 < f["alpha_err"] < math.inf
     # lambda changes the drag by 10^lambda and nothing measured
-    paper = _analysis().forces
+    paper = _analysis().forces.to_json()
     assert paper["status"] == "net_force_not_positive" and paper["alpha"] is None
     assert f["F_d"] / paper["F_d"] == pytest.approx(10 ** (LAM - 0.18), rel=1e-12)
     assert (f["F_p"], f["U"], f["nu_max"]) == (paper["F_p"], paper["U"], paper["nu_max"])
@@ -91,7 +91,7 @@ def test_the_rising_run_reaches_alpha_through_eqs_6_and_8_to_11() -> None:
 
 
 def test_the_force_window_is_the_rise_window_in_whole_cycles() -> None:
-    f = _analysis().forces
+    f = _analysis().forces.to_json()
     period = _analysis().run.scene.period
     fw, (r0, r1) = f["force_window"], f["rise_window"]
     assert fw["source"] == "rise_window" and f["force_window_rule"] == "rise"
@@ -105,14 +105,14 @@ def test_the_force_window_is_the_rise_window_in_whole_cycles() -> None:
     st = f["steady_state"]["window"]
     assert f["profile_window"] == st and st["n_cycles"] > fw["n_cycles"]
     # the older rule: the rise window within the steady state
-    old = _analysis(force_window_rule="rise-and-steady").forces["force_window"]
+    old = _analysis(force_window_rule="rise-and-steady").forces.to_json()["force_window"]
     assert old["first"] >= st["first"] and old["last"] <= st["last"]
     assert old["first"] >= fw["first"] and old["last"] <= fw["last"]
 
 
 def test_the_pressure_gradient_is_hydrostatic_within_its_error() -> None:
     res = _analysis()
-    f = res.forces
+    f = res.forces.to_json()
     y, w = f["intruder_height"], f["dpdy_fit"]["half_width"]
     D, d = f["D"], f["d"]
     assert w == pytest.approx(D / 2 + d, rel=1e-12)
@@ -137,10 +137,10 @@ def test_the_pressure_gradient_is_hydrostatic_within_its_error() -> None:
     assert (f["dpdy"], f["dpdy_err"]) == (f["dpdy_control_variate"], f["dpdy_control_variate_err"])
     assert f["dpdy_control_variate_err"] < f["dpdy_pressure_err"]
     assert abs(f["dpdy_control_variate"] - f["dpdy_pressure"]) < Z * f["dpdy_pressure_err"]
-    plain = _analysis(gradient_estimator="plain").forces
+    plain = _analysis(gradient_estimator="plain").forces.to_json()
     assert (plain["dpdy"], plain["dpdy_err"]) == (f["dpdy_pressure"], f["dpdy_pressure_err"])
     assert plain["F_p"] == pytest.approx(math.pi / 4 * D**2 * f["dpdy_pressure"], rel=1e-12)
-    hyd = _analysis(gradient="hydrostatic").forces
+    hyd = _analysis(gradient="hydrostatic").forces.to_json()
     assert hyd["dpdy_source"] == "hydrostatic"
     assert (hyd["dpdy"], hyd["dpdy_err"]) == (f["dpdy_hydrostatic"], f["dpdy_hydrostatic_err"])
     assert hyd["options"]["gradient"] == "hydrostatic"
@@ -151,7 +151,7 @@ def test_the_pressure_gradient_is_hydrostatic_within_its_error() -> None:
 
 
 def test_nu_max_is_a_dense_disc_packing_near_the_intruder() -> None:
-    f = _analysis().forces
+    f = _analysis().forces.to_json()
     # above a loose fluidized packing (0.5), below hexagonal close packing (0.9069)
     assert 0.5 < f["nu_max"] < math.pi / (2 * math.sqrt(3))
     assert 0 < f["nu_max_err"] < 0.05
@@ -160,8 +160,8 @@ def test_nu_max_is_a_dense_disc_packing_near_the_intruder() -> None:
 
 def test_momentum_balance_counts_the_whole_bed() -> None:
     res = _analysis()
-    mb, s = res.forces["momentum_balance"], res.run.samples
-    assert mb["bed_weight"] == pytest.approx(s["mass"].sum() * res.forces["g"], rel=1e-12)
+    mb, s = res.forces.to_json()["momentum_balance"], res.run.samples
+    assert mb["bed_weight"] == pytest.approx(s["mass"].sum() * res.forces.to_json()["g"], rel=1e-12)
     assert mb["damping_fraction_of_weight"] == pytest.approx(
         mb["damping_force"] / mb["bed_weight"], rel=1e-12
     )
@@ -173,7 +173,7 @@ def test_momentum_balance_counts_the_whole_bed() -> None:
 
 def test_the_profile_satisfies_the_sum_rule_in_the_steady_state() -> None:
     res = _analysis()
-    p, f = res.profile, res.forces
+    p, f = res.profile, res.forces.to_json()
     assert (
         len(p) == f["n_slabs"] == res.grid.n and f["slab_height"] == res.run.scene.particles.d_small
     )
@@ -199,7 +199,7 @@ def test_the_profile_satisfies_the_sum_rule_in_the_steady_state() -> None:
 
 def test_alpha_eq_on_the_plateau_after_the_rise() -> None:
     res = _analysis()
-    f, sc = res.forces, res.run.scene
+    f, sc = res.forces.to_json(), res.run.scene
     pl = f["plateau"]
     assert f["plateau_reached"] is True
     # the plateau starts after the rise window and runs to the last whole cycle
@@ -214,7 +214,7 @@ def test_alpha_eq_on_the_plateau_after_the_rise() -> None:
     assert f["alpha_eq_err"] == pytest.approx(a * pl["F_p_err"] / pl["F_p"], rel=1e-12)
     # on the plateau the intruder sits at its final height, within a small diameter
     assert abs(pl["intruder_height"] - res.run.meta["rise"]["h_end"]) < f["d"]
-    plain = _analysis(gradient_estimator="plain").forces
+    plain = _analysis(gradient_estimator="plain").forces.to_json()
     assert plain["plateau"]["window"] == pl["window"]
     assert plain["alpha_eq"] == pytest.approx(
         f["intruder_mass"] * g / plain["plateau"]["F_p"], rel=1e-12
@@ -256,7 +256,7 @@ def test_a_run_without_a_trajectory_uses_meta_rise(tmp_path) -> None:
 
 def test_the_reference_gradient_is_the_reference_beds_hydrostatic_one() -> None:
     res = _analysis(reference_run=REF)
-    f = res.forces
+    f = res.forces.to_json()
     assert f["dpdy_source"] == "reference" and f["reference_run"] == str(REF)
     assert (f["dpdy"], f["dpdy_err"]) == (f["dpdy_reference"], f["dpdy_reference_err"])
     assert set(f["dpdy_fit"]) == set(ez.FIT_KEYS)
@@ -274,13 +274,13 @@ def test_the_reference_gradient_is_the_reference_beds_hydrostatic_one() -> None:
     assert 0 < f["dpdy_reference_err"] < 0.3 * f["dpdy_reference"]
     assert f["dpdy_reference"] < rho_g + Z * f["dpdy_reference_err"]
     # with the per-sample streaming mean, the reference's profile is the per-sample one
-    per = _analysis(reference_run=REF, streaming="per-sample").forces
+    per = _analysis(reference_run=REF, streaming="per-sample").forces.to_json()
     alone_ps = _analysis(REF, streaming="per-sample")
     slope_ps = -np.polyfit(alone_ps.grid.centres[band], alone_ps.blocks.mean("P")[band], 1)[0]
     assert per["dpdy_reference"] == pytest.approx(slope_ps, rel=1e-9)
     assert per["dpdy_reference"] != pytest.approx(f["dpdy_reference"], rel=1e-6)
     # the gradients of this run are the same as without the reference
-    own = _analysis().forces
+    own = _analysis().forces.to_json()
     assert f["dpdy_pressure"] == own["dpdy_pressure"]
     assert f["dpdy_hydrostatic"] == own["dpdy_hydrostatic"]
     assert f["errors"]["tau"]["dpdy_reference"] == f["dpdy_fit"]["tau"]
@@ -288,7 +288,7 @@ def test_the_reference_gradient_is_the_reference_beds_hydrostatic_one() -> None:
 
 def test_a_bed_without_intruder(tmp_path) -> None:
     res = _analysis(REF)
-    f = res.forces
+    f = res.forces.to_json()
     assert res.status == "no_intruder" and res.alpha is None
     assert (f["D"], f["intruder_mass"], f["intruder_height"]) == (None, None, None)
     assert (f["dpdy"], f["nu_max"], f["momentum_balance"], f["alpha_eq"]) == (None,) * 4
@@ -313,20 +313,20 @@ def test_a_reference_of_another_bed_is_refused(tmp_path) -> None:
 
 def test_options_reach_the_grid_and_the_window() -> None:
     res = _analysis(slab_height=0.005)
-    f, top = res.forces, res.run.scene
+    f, top = res.forces.to_json(), res.run.scene
     assert f["slab_height"] == res.grid.h == 0.005
     assert res.grid.y0 == -top.vibration.amplitude
     s = res.run.samples
     highest = float((s["x"][..., 1] + s["radius"]).max())
     assert res.grid.edges[-1] >= highest > res.grid.edges[-2]
     assert f["n_slabs"] == len(res.profile) == res.grid.n
-    win = _analysis(window=(0.5, 1.5)).forces
+    win = _analysis(window=(0.5, 1.5)).forces.to_json()
     fw, period = win["force_window"], top.period
     assert fw["t_start"] >= 0.5 - 1e-9 and fw["t_end"] <= 1.5 + 1e-9
     assert fw["t_end"] - fw["t_start"] > 1.0 - 2 * period
     assert tuple(win["options"]["window"]) == (0.5, 1.5)
-    assert _analysis(dpdy_half_width=0.02).forces["dpdy_fit"]["half_width"] == 0.02
-    per = _analysis(streaming="per-sample").forces
+    assert _analysis(dpdy_half_width=0.02).forces.to_json()["dpdy_fit"]["half_width"] == 0.02
+    per = _analysis(streaming="per-sample").forces.to_json()
     assert per["streaming_mean"] == "per-sample"
     with pytest.raises(ConfigError, match="fewer than 3 whole cycles") as e:
         analyze(K4, AnalysisOptions(window=(0.5, 0.55)))
@@ -336,7 +336,7 @@ def test_options_reach_the_grid_and_the_window() -> None:
 def test_a_short_run_without_steady_state_averages_all_its_cycles(tmp_path) -> None:
     short = RunDir(REF).write_truncated(tmp_path / "short", 0.15)
     res = analyze(short)
-    f, period = res.forces, short.scene.period
+    f, period = res.forces.to_json(), short.scene.period
     assert f["steady_state"]["window"] is None
     pw = f["profile_window"]
     assert pw["source"] == "all_cycles_no_steady_state"
@@ -346,7 +346,9 @@ def test_a_short_run_without_steady_state_averages_all_its_cycles(tmp_path) -> N
     assert pw["last"] == 3 and pw["n_cycles"] == 3 and f["force_window"] is None
     assert f["status"] == "no_intruder" and f["dpdy"] is None
     # only the start-up cycle is whole: it is used rather than nothing
-    one = analyze(RunDir(REF).write_truncated(tmp_path / "one", 0.05)).forces["profile_window"]
+    one = analyze(RunDir(REF).write_truncated(tmp_path / "one", 0.05)).forces.to_json()[
+        "profile_window"
+    ]
     assert (one["first"], one["last"], one["t_start"]) == (0, 0, 0.0)
     tiny = RunDir(REF).write_truncated(tmp_path / "tiny", 0.02)
     with pytest.raises(AnalysisError, match="no whole vibration cycle"):
@@ -366,11 +368,11 @@ def test_write_puts_profile_and_forces_beside_the_run(tmp_path) -> None:
     assert not (dst / PROFILE_FIGURE).exists()
     text = (dst / "profile.csv").read_text()
     assert text.startswith("# vibroseg profile: slab y in the lab frame")
-    assert f"window {res.forces['profile_window']}" in text.splitlines()[0]
+    assert f"window {res.forces.to_json()['profile_window']}" in text.splitlines()[0]
     back = load_profile(dst)
     assert list(back.columns) == list(res.profile.columns)
     assert np.allclose(back.to_numpy(float), res.profile.to_numpy(float), rtol=1e-8, equal_nan=True)
-    assert load_forces(dst) == json.loads(json.dumps(res.forces))
+    assert load_forces(dst).to_json() == json.loads(json.dumps(res.forces.to_json()))
     out = tmp_path / "elsewhere"
     out.mkdir()
     assert res.write(out) == out
@@ -381,7 +383,7 @@ def test_write_puts_profile_and_forces_beside_the_run(tmp_path) -> None:
 
 
 def test_conventions_and_errors_name_the_rules_used() -> None:
-    f = _analysis().forces
+    f = _analysis().forces.to_json()
     c = f["conventions"]
     assert c["steady_state"] == f["steady_state"]["rule"]
     assert "pooled" in c["streaming_mean"] and "1.0 m" in c["L"]
@@ -397,7 +399,7 @@ def test_control_variates_have_mean_zero_by_momentum_balance() -> None:
     exact momentum balance (within its error), and removing them keeps the P gradient
     within its plain error while shrinking that error."""
     res = _analysis()
-    f, run = res.forces, res.run
+    f, run = res.forces.to_json(), res.run
     sc, s = run.scene, run.samples
     cycle = cycle_of_samples(s["t"], sc.period, sc.numerics.samples_per_cycle)
     y_i, w = f["intruder_height"], f["dpdy_fit"]["half_width"]
@@ -468,7 +470,7 @@ def test_load_profile_and_forces_of_an_incomplete_run(tmp_path) -> None:
     meta = json.loads((dst / "meta.json").read_text())
     meta["status"] = "failed"
     (dst / "meta.json").write_text(json.dumps(meta))
-    assert load_forces(dst)["status"] == res.forces["status"]
+    assert load_forces(dst).to_json()["status"] == res.forces.to_json()["status"]
     assert len(load_profile(dst)) == len(res.profile)
     # profile.csv: no index column, 9 significant digits
     header, first = (dst / "profile.csv").read_text().splitlines()[1:3]
@@ -493,9 +495,9 @@ def test_the_engines_own_average_gives_the_same_gradient() -> None:
     its P gradient over the same band and window agrees with the snapshot one within
     their errors, its sum-rule variate has mean zero, and the control variate shrinks its
     error."""
-    snap = _analysis().forces
-    eng = _analysis(gradient_estimator="engine").forces
-    ecv = _analysis(gradient_estimator="engine-control-variate").forces
+    snap = _analysis().forces.to_json()
+    eng = _analysis(gradient_estimator="engine").forces.to_json()
+    ecv = _analysis(gradient_estimator="engine-control-variate").forces.to_json()
     ea = snap["engine_average"]
     s = RunDir(K4).samples
     assert (ea["every"], ea["repeat"]) == (
@@ -520,7 +522,7 @@ def test_the_engines_own_average_gives_the_same_gradient() -> None:
     snap_hd = snap["momentum_balance"]["dpdy_hydrostatic_damped"]
     assert abs(hd["value"] - snap_hd["value"]) < Z * math.hypot(hd["err"], snap_hd["err"])
     # the per-sample streaming mean cannot be formed from the engine's block sums
-    per = _analysis(streaming="per-sample").forces
+    per = _analysis(streaming="per-sample").forces.to_json()
     assert per["engine_average"] is None
 
 
@@ -537,7 +539,7 @@ def test_the_engine_average_profile_carries_the_bed() -> None:
     assert (np.diff(cyc) == 1).all() and cyc.dtype.kind == "i"
     grid = av._grid(s, sc.geometry.width)
     assert grid.edges == pytest.approx(s["stress_average_edges"], rel=1e-12)
-    st = analyze(run).forces["steady_state"]["window"]
+    st = analyze(run).forces.to_json()["steady_state"]["window"]
     sel = (cyc >= st["first"]) & (cyc <= st["last"])
     prof = av.window_profile(s, sel, sc.geometry.width, run.meta["derived"]["gravity"])
     n = int(sel.sum())

@@ -145,7 +145,7 @@ def test_reference_run_gradient(tmp_path):
     alone = analyze(ref)
     assert alone.status == "no_intruder" and alone.alpha is None
     res = analyze(run, AnalysisOptions(reference_run=ref.path))
-    f = res.forces
+    f = res.forces.to_json()
     g = f["g"]
     assert f["dpdy_source"] == "reference"
     assert f["dpdy"] == f["dpdy_reference"] and f["dpdy_err"] == f["dpdy_reference_err"]
@@ -187,9 +187,9 @@ def test_a_rising_run_reaches_alpha_ok(tmp_path):
         {"particles.size_ratio": 4.0, "numerics.duration": 2.0, "numerics.seed": 2}
     )
     run = run_scene(scene, tmp_path / "k4", progress=False)
-    paper_lam = analyze(run).forces
+    paper_lam = analyze(run).forces.to_json()
     res = analyze(run, AnalysisOptions(lam=-0.31))
-    f = res.forces
+    f = res.forces.to_json()
     assert f["rise_status"] == "rose" and f["U"] > 2 * f["U_err"] > 0
     assert f["status"] == "ok", f["reason"]
     assert paper_lam["status"] == "net_force_not_positive" and paper_lam["alpha"] is None

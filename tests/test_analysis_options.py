@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from vibroseg.analysis.core import GRADIENT_ESTIMATORS, GRADIENT_SOURCES, AnalysisOptions
+from vibroseg.analysis.options import GRADIENT_ESTIMATORS, GRADIENT_SOURCES, AnalysisOptions
 from vibroseg.analysis.profile import STREAMING_MEANS
 from vibroseg.analysis.steady import FORCE_WINDOW_RULES
 from vibroseg.errors import ConfigError

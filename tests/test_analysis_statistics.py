@@ -53,7 +53,7 @@ def seeds(tmp_path_factory):
     out = []
     for s in SEEDS:
         run = run_scene(base.with_overrides({"numerics.seed": s}), root / f"s{s}", progress=False)
-        out.append(analyze(run).forces)
+        out.append(analyze(run).forces.to_json())
     return out
 
 

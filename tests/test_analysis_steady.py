@@ -48,7 +48,7 @@ def test_steady_state_starts_after_the_transient():
     assert st.ke_start_cycle == 10 and st.centroid_start_cycle == 20
     assert (st.window.first, st.window.last) == (20, n - 1)
     assert st.window.t_start == pytest.approx(2.0) and st.window.t_end == pytest.approx(n * P)
-    assert st.to_dict()["skipped_cycles"] == 20
+    assert st.to_json()["skipped_cycles"] == 20
     # too few cycles for a steady state
     short = cycle_of_samples(t[: 3 * spc], P, spc)
     assert steady_state(ke[: 3 * spc], com[: 3 * spc], short, P).window is None

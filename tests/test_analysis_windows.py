@@ -87,8 +87,8 @@ def test_steady_state_starts_after_both_transients() -> None:
     w = st.window
     assert (w.first, w.last, w.source, w.n_cycles) == (6, 14, "steady_state", 9)
     assert (w.t_start, w.t_end) == (pytest.approx(0.6), pytest.approx(1.5))
-    d = st.to_dict()
-    assert d["window"] == w.to_dict() and d["skipped_cycles"] == 6
+    d = st.to_json()
+    assert d["window"] == w.to_json() and d["skipped_cycles"] == 6
     assert (d["n_whole_cycles"], d["ke_start_cycle"], d["centroid_start_cycle"]) == (12, 5, 6)
     assert d["rule"] == steady.STEADY_RULE
 
@@ -100,7 +100,7 @@ def test_steady_state_needs_consecutive_cycles_and_enough_of_them() -> None:
     st = steady.steady_state(flat[: gap.size], flat[: gap.size], gap, 0.1)
     assert st.window is None and st.n_whole_cycles == 7
     assert (st.ke_start_cycle, st.centroid_start_cycle) == (None, None)
-    assert st.to_dict()["window"] is None and st.to_dict()["skipped_cycles"] is None
+    assert st.to_json()["window"] is None and st.to_json()["skipped_cycles"] is None
     # MIN_CYCLES + 1 whole cycles is the least with a steady state
     n = steady.MIN_CYCLES + 1
     cyc = _cycles(0, n)

@@ -26,6 +26,8 @@ from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError
 from vibroseg.scene.model import Scene
 
+from _forces import forces_json
+
 FAKE_ENGINE = {"name": "lammps", "version": 20250722}
 
 
@@ -119,7 +121,7 @@ def test_run_state(tmp_path) -> None:
     assert run_state(done) == "analyze"
     (done / "forces.json").write_text("{not json")
     assert run_state(done) == "analyze"
-    (done / "forces.json").write_text(json.dumps({"status": "ok", "alpha": 0.9}))
+    (done / "forces.json").write_text(json.dumps(forces_json(status="ok", alpha=0.9)))
     assert run_state(done) == "done"
 
 

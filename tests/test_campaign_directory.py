@@ -9,7 +9,10 @@ import pytest
 
 from vibroseg.campaign import SUMMARY_COLUMNS, Campaign
 from vibroseg.errors import ConfigError
+from vibroseg.records import RecordError
 from vibroseg.rundir import RunDir
+
+from _forces import forces_json
 
 
 def test_an_empty_folder_is_no_campaign(tmp_path) -> None:
@@ -37,12 +40,19 @@ def test_run_row_of_a_missing_and_of_an_unreadable_run(tmp_path) -> None:
     assert row["status"] == "running" and row["reason"] == "killed"
 
 
-def test_forces_valid_needs_status_and_alpha(tmp_path) -> None:
-    assert not RunDir.forces_valid(tmp_path)
-    (tmp_path / RunDir.FORCES_FILE).write_text(json.dumps({"status": "ok"}))
+def test_forces_valid_needs_the_whole_layout(tmp_path) -> None:
     assert not RunDir.forces_valid(tmp_path)
     (tmp_path / RunDir.FORCES_FILE).write_text(json.dumps({"status": "ok", "alpha": None}))
+    assert not RunDir.forces_valid(tmp_path)  # not the layout: the run is re-analysed
+    (tmp_path / RunDir.FORCES_FILE).write_text(json.dumps(forces_json(status="ok", alpha=0.7)))
     assert RunDir.forces_valid(tmp_path)
+    assert RunDir.read_forces(tmp_path).alpha == 0.7
+
+
+def test_a_newer_forces_schema_is_refused_not_overwritten(tmp_path) -> None:
+    (tmp_path / RunDir.FORCES_FILE).write_text(json.dumps(forces_json(schema=2)))
+    with pytest.raises(RecordError, match="schema 2 is newer"):
+        RunDir.forces_valid(tmp_path)
 
 
 def test_summary_keeps_run_ids_that_look_like_numbers_as_text(tmp_path) -> None:

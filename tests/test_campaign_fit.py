@@ -17,6 +17,8 @@ from vibroseg.constants import RUN_SCHEMA
 from vibroseg.errors import FitError
 from vibroseg.paper import EQ12, LAMBDA, eq12
 
+from _forces import forces_json
+
 ALPHA_FIT_FILE = Campaign.ALPHA_FIT_FILE
 
 
@@ -33,14 +35,14 @@ def write_campaign(directory: Path, runs: list[dict]) -> None:
         run.mkdir(parents=True)
         (run / "meta.json").write_text(json.dumps({"schema": RUN_SCHEMA, "status": "complete"}))
         rose = r["F_d"] is not None
-        forces = {
-            "G": -weight(r["k"]),
-            "F_p": r["F_p"],
-            "F_d": r["F_d"],
-            "lambda": LAMBDA,
-            "U": 0.03 if rose else None,
-            "status": "ok" if rose else "did_not_rise",
-        }
+        forces = forces_json(
+            G=-weight(r["k"]),
+            F_p=r["F_p"],
+            F_d=r["F_d"],
+            **{"lambda": LAMBDA},
+            U=0.03 if rose else None,
+            status="ok" if rose else "did_not_rise",
+        )
         (run / "forces.json").write_text(json.dumps(forces))
         rows.append(
             {

@@ -68,7 +68,7 @@ def campaign(tmp_path_factory):
 def _forces(camp: Campaign, k: float):
     """forces.json of the complete runs at k."""
     df = camp.complete_runs()
-    return [camp.run(row).forces for _, row in df[df["k"] == k].iterrows()]
+    return [camp.run(row).forces.to_json() for _, row in df[df["k"] == k].iterrows()]
 
 
 def _ratio_of_means(forces, lam: float) -> float:

@@ -20,6 +20,8 @@ from vibroseg.campaign.spec import ROLE_VERIFY
 from vibroseg.campaign.verify import VERIFY_COLUMNS, verify_markdown, verify_table
 from vibroseg.constants import RUN_SCHEMA
 
+from _forces import forces_json
+
 # the table is written with 6 significant digits (float_format "%.6g")
 CSV_REL = 1e-5
 
@@ -34,7 +36,7 @@ def _write(directory: Path, runs: list[dict], fit: dict | None, lam: dict | None
         run.mkdir(parents=True)
         (run / "meta.json").write_text(json.dumps({"schema": RUN_SCHEMA, "status": "complete"}))
         rose = r["F_d"] is not None
-        forces = {"G": -r["W"], "F_p": r["F_p"], "F_d": r["F_d"], "lambda": paper.LAMBDA}
+        forces = forces_json(G=-r["W"], F_p=r["F_p"], F_d=r["F_d"], **{"lambda": paper.LAMBDA})
         forces["U"] = r["U"] if rose else None
         (run / "forces.json").write_text(json.dumps(forces))
         rows.append(

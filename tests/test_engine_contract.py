@@ -71,7 +71,7 @@ def test_contacts_have_the_same_conventions(runs):
 def test_analysis_reads_both(runs):
     keys = {}
     for e, run in runs.items():
-        forces = analyze(run).forces
+        forces = analyze(run).forces.to_json()
         keys[e] = set(forces)
         assert "alpha" in forces and "dpdy" in forces and "status" in forces
     assert keys["lammps"] == keys["liggghts"]

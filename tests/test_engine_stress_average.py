@@ -197,24 +197,24 @@ def test_sum_rule_and_snapshots(averaged_run):
 @pytest.mark.engine
 def test_gradient_estimators(averaged_run, tiny_run):
     res = analyze(averaged_run, AnalysisOptions(gradient_estimator="engine"))
-    f = res.forces
+    f = res.forces.to_json()
     eng = f["engine_average"]
     assert f["gradient_estimator"] == "engine" and eng["every"] == 5 and eng["n_blocks"] >= 3
     if eng["plain"] is None:
         pytest.skip("the dp/dy band holds too few slabs on this seed")
     assert f["dpdy"] == eng["plain"]["value"] and f["dpdy_err"] == eng["plain"]["err"]
     assert f["errors"]["tau"]["dpdy_engine"] == eng["plain"]["tau"]
-    snap = analyze(averaged_run, AnalysisOptions(gradient_estimator="plain")).forces
+    snap = analyze(averaged_run, AnalysisOptions(gradient_estimator="plain")).forces.to_json()
     # the two P gradients of the same run agree within their combined errors (they share
     # the run's physics, so the bound is loose, but it fails on a sign or factor slip)
     assert abs(f["dpdy"] - snap["dpdy"]) < 3 * np.hypot(f["dpdy_err"], snap["dpdy_err"])
     cv = analyze(averaged_run, AnalysisOptions(gradient_estimator="engine-control-variate"))
-    assert cv.forces["dpdy"] == eng["control_variate"]["value"]
+    assert cv.forces.to_json()["dpdy"] == eng["control_variate"]["value"]
     # a run without the engine's average: refused, naming the option
     with pytest.raises(AnalysisError) as info:
         analyze(tiny_run, AnalysisOptions(gradient_estimator="engine"))
     assert info.value.parameter == "gradient_estimator"
-    assert analyze(tiny_run).forces["engine_average"] is None
+    assert analyze(tiny_run).forces.to_json()["engine_average"] is None
 
 
 @pytest.mark.engine

@@ -80,7 +80,7 @@ def test_extension_is_recorded_and_analysed(short_and_long):
     assert m["lineage"] == short.meta["lineage"] == lineage(scene, info, "lammps")
     assert m["n_samples"] == ext.samples["t"].size == m["schedule"]["n_samples"]
     assert ext.has_forces
-    window = ext.forces["profile_window"]
+    window = ext.forces.to_json()["profile_window"]
     assert window["t_start"] < 0.3  # analysed over the extended series
     assert not list(ext.path.glob("*.extending*")) and not (ext.path / PENDING_FILE).exists()
 

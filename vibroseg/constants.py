@@ -26,12 +26,7 @@ DUMP_FILE = "dump.lammpstrj"
 #: Version of the run-directory layout; bumped when a reader would misread an old one.
 RUN_SCHEMA = 1
 
-# Run status values written into meta.json.
-STATUS_RUNNING = "running"
-STATUS_COMPLETE = "complete"
-STATUS_UNSTABLE = "unstable"
-STATUS_FAILED = "failed"
-STATUS_INTERRUPTED = "interrupted"
+# The run statuses written into meta.json are vibroseg.records.RunStatus.
 #: Reason of a run whose worker process died on every attempt (a campaign executor gave it up).
 REASON_WORKER_DIED = "worker_died"
 

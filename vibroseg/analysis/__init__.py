@@ -8,23 +8,18 @@ results.
     from vibroseg.analysis import AnalysisOptions, analyze, load_forces, load_profile
     res = analyze("runs/k6", AnalysisOptions(streaming="pooled"))
     res.profile  # DataFrame (profile.csv)
-    res.forces   # dict (forces.json)
+    res.forces   # vibroseg.records.Forces (forces.json)
     res.write()  # profile.csv and forces.json into the run directory
 
 The analysis never knows which engine wrote the run directory.
 """
 
-from vibroseg.analysis.core import (
-    ANALYSIS_SCHEMA,
-    Analysis,
-    AnalysisOptions,
-    analyze,
-    load_forces,
-    load_profile,
-)
+from vibroseg.analysis.core import Analysis, analyze, load_forces, load_profile
+from vibroseg.analysis.options import AnalysisOptions
+from vibroseg.records import FORCES_SCHEMA
 
 __all__ = [
-    "ANALYSIS_SCHEMA",
+    "FORCES_SCHEMA",
     "Analysis",
     "AnalysisOptions",
     "analyze",

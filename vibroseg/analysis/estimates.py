@@ -8,6 +8,7 @@ Every error is the long-run standard error of a per-cycle series
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -22,6 +23,7 @@ from vibroseg.analysis.rise import height_cycle_means, rise_planned_cycles, rise
 from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.analysis.steady import Window, plateau_window, whole_cycles
 from vibroseg.analysis.stress import SlabSums
+from vibroseg.records import Estimate, MomentumBalance, Plateau, PlateauEstimate, RiseStatus
 from vibroseg.rundir import RunDir
 
 #: What no per-run error can see, as written into forces.json (``errors.between_seeds``).
@@ -66,28 +68,31 @@ def window_estimates(
     return {"blocks": blocks, "y": y_i, "y_std": y_std, "pressure": p, "hydrostatic": hyd, "cv": cv}
 
 
-def balance_dict(cv: dict[str, Any] | None, bal: bz.BalanceSeries | None) -> dict[str, Any] | None:
-    """The momentum-balance diagnostics of the force window for forces.json."""
+def momentum_balance(
+    cv: dict[str, Any] | None, bal: bz.BalanceSeries | None
+) -> MomentumBalance | None:
+    """The momentum-balance diagnostics of the force window (forces.json
+    ``momentum_balance``); None without a control-variate estimate."""
     if cv is None or bal is None:
         return None
 
-    def plain(e: dict[str, Any]) -> dict[str, Any]:
-        return {k: e[k] for k in ("value", "err", "tau")}
+    def plain(e: dict[str, Any]) -> Estimate:
+        return Estimate(value=e["value"], err=e["err"], tau=e["tau"])
 
-    return {
-        "cundall": bal.coefficient,
-        "bed_weight": cv["bed_weight"],
-        "floor_force": cv["floor_force"],
-        "damping_force": cv["damping_force"],
-        "damping_fraction_of_weight": cv["damping_force"] / cv["bed_weight"],
-        "control_variates": cv["control_variates"],
-        "beta": cv["beta"],
-        "err_factor": cv["err_factor"],
-        "cv_sum_rule": plain(cv["cv_sum_rule"]),
-        "cv_floor": plain(cv["cv_floor"]),
-        "dpdy_hydrostatic_damped": plain(cv["hydrostatic_damped"]),
-        "rule": bz.CONTROL_VARIATE_RULE,
-    }
+    return MomentumBalance(
+        cundall=bal.coefficient,
+        bed_weight=cv["bed_weight"],
+        floor_force=cv["floor_force"],
+        damping_force=cv["damping_force"],
+        damping_fraction_of_weight=cv["damping_force"] / cv["bed_weight"],
+        control_variates=tuple(cv["control_variates"]),
+        beta=tuple(cv["beta"]),
+        err_factor=cv["err_factor"],
+        cv_sum_rule=plain(cv["cv_sum_rule"]),
+        cv_floor=plain(cv["cv_floor"]),
+        dpdy_hydrostatic_damped=plain(cv["hydrostatic_damped"]),
+        rule=bz.CONTROL_VARIATE_RULE,
+    )
 
 
 def alpha_eq(
@@ -97,6 +102,7 @@ def alpha_eq(
     grid: SlabGrid,
     bal: bz.BalanceSeries | None,
     rise: dict[str, Any],
+    rise_status: RiseStatus,
     t_cycle: NDArray[np.float64],
     y_cycle: NDArray[np.float64],
     y_intruder: NDArray[np.float64],
@@ -109,23 +115,23 @@ def alpha_eq(
     floor_top: float,
     m_large: float | None,
     note: str,
-) -> dict[str, Any]:
+) -> Plateau:
     """alpha_eq = m g / F_p on the plateau with its error, and the plateau's estimates.
 
     The plateau is :func:`vibroseg.analysis.steady.plateau_window` after the rise window
-    (``rise["window"]``), defined only when the intruder rose and ``plateau_reached``;
-    F_p = (pi/4) D^2 dpdy with the run's own pressure gradient by ``estimator``.
+    (``rise["window"]``), defined only when the intruder climbed (``rise_status``) and
+    ``plateau_reached``; F_p = (pi/4) D^2 dpdy with the run's own pressure gradient by
+    ``estimator``.
     """
-    out: dict[str, Any] = {"alpha_eq": None, "alpha_eq_err": None, "plateau": None}
-    out["alpha_eq_note"] = note
+    none = Plateau(alpha_eq=None, alpha_eq_err=None, estimate=None, alpha_eq_note=note)
     if (
         bal is None
         or m_large is None
-        or rise.get("status") not in ("rose", "rise_not_significant")
+        or not rise_status.climbed
         or not rise.get("plateau_reached")
         or not rise.get("window")
     ):
-        return out
+        return none
     win = plateau_window(
         t_cycle,
         y_cycle,
@@ -135,7 +141,7 @@ def alpha_eq(
         available=whole_cycles(cycle),
     )
     if win is None:
-        return out
+        return none
     est = window_estimates(
         sums,
         cycle,
@@ -150,23 +156,27 @@ def alpha_eq(
     )
     grad = est["cv"] if estimator == "control-variate" else est["pressure"]
     if grad is None or grad.get("value") is None:
-        return out
+        return none
     area = math.pi / 4 * D * D
     fp, fp_err = area * grad["value"], area * grad["err"] if grad["err"] else None
-    out["plateau"] = {
-        "window": win.to_dict(),
-        "intruder_height": est["y"],
-        "dpdy": grad["value"],
-        "dpdy_err": grad["err"],
-        "dpdy_tau": grad["tau"],
-        "F_p": fp,
-        "F_p_err": fp_err,
-    }
-    if fp > 0:
-        a = m_large * g / fp
-        out["alpha_eq"] = a
-        out["alpha_eq_err"] = a * fp_err / fp if fp_err else None
-    return out
+    estimate = PlateauEstimate(
+        window=win,
+        intruder_height=est["y"],
+        dpdy=grad["value"],
+        dpdy_err=grad["err"],
+        dpdy_tau=grad["tau"],
+        F_p=fp,
+        F_p_err=fp_err,
+    )
+    if not fp > 0:
+        return dataclasses.replace(none, estimate=estimate)
+    a = m_large * g / fp
+    return Plateau(
+        alpha_eq=a,
+        alpha_eq_err=a * fp_err / fp if fp_err else None,
+        estimate=estimate,
+        alpha_eq_note=note,
+    )
 
 
 def trajectory(run: RunDir) -> pd.DataFrame | None:

@@ -34,6 +34,7 @@ from vibroseg.analysis.profile import CycleBlocks
 from vibroseg.analysis.slabs import SlabGrid
 from vibroseg.errors import AnalysisError
 from vibroseg.paper import FROUDE_RANGE
+from vibroseg.records import AlphaStatus, RiseStatus
 from vibroseg.stats import long_run_se
 
 #: |dpdy| must exceed this many standard errors for alpha to be defined.
@@ -42,17 +43,6 @@ SIGNIFICANCE = 2.0
 
 #: Fewest slabs a gradient fit is made over.
 MIN_FIT_SLABS = 3
-
-STATUSES = (
-    "ok",
-    "no_intruder",
-    "no_steady_window",
-    "did_not_rise",
-    "rise_not_significant",
-    "rise_window_too_short",
-    "gradient_not_significant",
-    "net_force_not_positive",
-)
 
 NU_MAX_RULE = (
     "largest, over the slabs whose centres lie within D/2 + d of the intruder's mean height, "
@@ -179,7 +169,7 @@ def buoyancy_and_alpha(
     g: float,
     U: float | None,
     U_err: float | None,
-    rise_status: str,
+    rise_status: RiseStatus | str,
     steady: bool,
     dpdy: float | None,
     dpdy_err: float | None,
@@ -201,6 +191,7 @@ def buoyancy_and_alpha(
     """
     if not (L > d):
         raise AnalysisError(f"cylinder_length L must exceed d = {d} m (Eq. 9 uses L - d); got {L}")
+    rise_status = RiseStatus(rise_status)  # a member, or its string
     out: dict[str, Any] = {
         "F_p": None,
         "F_p_err": None,
@@ -219,11 +210,11 @@ def buoyancy_and_alpha(
     if _finite(dpdy):
         out["F_p"] = area * dpdy
         out["F_p_err"] = area * dpdy_err if _finite(dpdy_err) else None
-    rose = rise_status == "rose" and _finite(U) and U > 0
+    rose = rise_status == RiseStatus.ROSE and _finite(U) and U > 0
     # a climb of at least d with a rise window but U within 2 standard errors of 0: the
     # drag and the net force are still computed (a ratio of means over seeds needs every
     # run's F_p - |F_d|), alpha of the run is not
-    climbed = rise_status in ("rose", "rise_not_significant") and _finite(U) and U > 0
+    climbed = rise_status.climbed and _finite(U) and U > 0
     if climbed:
         fr = float(froude_number(U, D, d, g))
         out["Fr"] = fr
@@ -242,53 +233,61 @@ def buoyancy_and_alpha(
                 rel_nu = nu_max_err / nu_max if _finite(nu_max_err) and nu_max > 0 else 0.0
                 out["F_d_err"] = fd * math.hypot(abs(2.0 + exponent) * U_err / U, rel_nu)
 
-    def done(status: str, reason: str) -> dict[str, Any]:
+    def done(status: AlphaStatus, reason: str) -> dict[str, Any]:
         out["status"], out["reason"] = status, reason
         return out
 
     if m_large is None:
-        return done("no_intruder", "the scene has no intruder (particles.n_large = 0)")
+        return done(AlphaStatus.NO_INTRUDER, "the scene has no intruder (particles.n_large = 0)")
     if not steady:
-        return done("no_steady_window", "no steady state of at least 3 whole cycles was found")
-    if rise_status == "did_not_rise":
-        return done("did_not_rise", "the intruder did not rise: U and the drag are undefined")
+        return done(
+            AlphaStatus.NO_STEADY_WINDOW, "no steady state of at least 3 whole cycles was found"
+        )
+    if rise_status == RiseStatus.DID_NOT_RISE:
+        return done(
+            AlphaStatus.DID_NOT_RISE, "the intruder did not rise: U and the drag are undefined"
+        )
     if _finite(out["F_p"]) and out["F_d"] is not None:
         out["net_force"] = out["F_p"] - abs(out["F_d"])
         errs = [e for e in (out["F_p_err"], out["F_d_err"]) if _finite(e)]
         out["net_force_err"] = math.sqrt(sum(e * e for e in errs)) if errs else None
-    if rise_status == "rise_not_significant":
+    if rise_status == RiseStatus.RISE_NOT_SIGNIFICANT:
         return done(
-            "rise_not_significant",
+            AlphaStatus.RISE_NOT_SIGNIFICANT,
             f"U = {U:.3g} +- {U_err:.2g} m/s is within 2 standard errors of 0 (rise rule); "
             "F_d and net_force are given, alpha is not",
         )
     if not rose:
         return done(
-            "rise_window_too_short" if rise_status == "window_too_short" else "did_not_rise",
-            f"rise speed undefined (rise status {rise_status!r})",
+            AlphaStatus.RISE_WINDOW_TOO_SHORT
+            if rise_status == RiseStatus.WINDOW_TOO_SHORT
+            else AlphaStatus.DID_NOT_RISE,
+            f"rise speed undefined (rise status {rise_status.value!r})",
         )
     if not _finite(out["F_p"]):
         return done(
-            "gradient_not_significant", "no pressure gradient could be fitted at the intruder"
+            AlphaStatus.GRADIENT_NOT_SIGNIFICANT,
+            "no pressure gradient could be fitted at the intruder",
         )
     if _finite(dpdy_err) and abs(dpdy) < SIGNIFICANCE * dpdy_err:
         return done(
-            "gradient_not_significant",
+            AlphaStatus.GRADIENT_NOT_SIGNIFICANT,
             f"dp/dy = {dpdy:.4g} +- {dpdy_err:.2g} Pa/m is within {SIGNIFICANCE:g} "
             f"standard errors of 0",
         )
     if out["F_d"] is None:
-        return done("gradient_not_significant", "nu_max near the intruder is undefined")
+        return done(AlphaStatus.GRADIENT_NOT_SIGNIFICANT, "nu_max near the intruder is undefined")
     net = out["net_force"]
     if not net > 0:
         return done(
-            "net_force_not_positive", f"F_p - |F_d| = {net:.4g} N/m <= 0: Eq. 8 gives no alpha"
+            AlphaStatus.NET_FORCE_NOT_POSITIVE,
+            f"F_p - |F_d| = {net:.4g} N/m <= 0: Eq. 8 gives no alpha",
         )
     alpha = m_large * g / net
     out["alpha"] = alpha
     # delta method: alpha = m g / net, so se(alpha) = alpha se(net) / net
     out["alpha_err"] = alpha * out["net_force_err"] / net if out["net_force_err"] else None
-    return done("ok", "alpha defined")
+    return done(AlphaStatus.OK, "alpha defined")
 
 
 def intruder_height(

@@ -37,6 +37,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from vibroseg.analysis.steady import cycle_means, cycle_of_samples
+from vibroseg.records import RiseStatus
 from vibroseg.scene.model import Scene
 from vibroseg.scene.sections import STOP_RULES
 from vibroseg.stats import long_run_se
@@ -66,7 +67,7 @@ RISE_RULE = (
 class Rise:
     """Result of :func:`rise_speed`. Speeds in m/s, heights in m, times in s."""
 
-    status: str  # rose, did_not_rise, rise_not_significant, window_too_short, no_intruder
+    status: RiseStatus
     speed: float | None
     speed_err: float | None
     window: tuple[float, float] | None
@@ -80,7 +81,7 @@ class Rise:
 
     @property
     def rose(self) -> bool:
-        return self.status == "rose"
+        return self.status == RiseStatus.ROSE
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -187,7 +188,7 @@ def rise_speed(
     blank = dict(speed=None, speed_err=None, window=None, min_climb=min_climb)
     if y is None or not np.isfinite(y).all():
         return Rise(
-            status="no_intruder",
+            status=RiseStatus.NO_INTRUDER,
             h_start=None,
             h_end=None,
             h_max=None,
@@ -198,7 +199,7 @@ def rise_speed(
     n = tm.size
     if n < SKIP_CYCLES + 2 * MIN_WINDOW_CYCLES:
         return Rise(
-            status="window_too_short",
+            status=RiseStatus.WINDOW_TOO_SHORT,
             h_start=None,
             h_end=None,
             h_max=None,
@@ -211,7 +212,7 @@ def rise_speed(
         skip = max(skip, startup_end(com))
     if n - skip < 2 * MIN_WINDOW_CYCLES:
         return Rise(
-            status="window_too_short",
+            status=RiseStatus.WINDOW_TOO_SHORT,
             h_start=None,
             h_end=None,
             h_max=None,
@@ -226,7 +227,7 @@ def rise_speed(
     hmax = float(ym[skip:].max())
     heights = dict(h_start=h0, h_end=h1, h_max=hmax, startup_end=float(tm[skip]))
     if hmax - h0 < min_climb:
-        return Rise(status="did_not_rise", plateau_reached=None, **heights, **blank)
+        return Rise(status=RiseStatus.DID_NOT_RISE, plateau_reached=None, **heights, **blank)
     tail_slope, tail_err = slope_with_error(tm[-n_end:], ym[-n_end:]) if n_end >= 3 else (0.0, 1.0)
     plateau = not (tail_slope > 2 * tail_err and tail_slope > 0)
     climb = (h1 if plateau else hmax) - h0
@@ -239,7 +240,7 @@ def rise_speed(
     i1 = int(np.argmax(above_hi)) if above_hi.any() else n - 1
     if i1 - i0 + 1 < MIN_WINDOW_CYCLES:
         return Rise(
-            status="window_too_short",
+            status=RiseStatus.WINDOW_TOO_SHORT,
             plateau_reached=plateau,
             **heights,
             speed=None,
@@ -249,7 +250,7 @@ def rise_speed(
         )
     u, u_err = slope_with_error(tm[i0 : i1 + 1], ym[i0 : i1 + 1])
     return Rise(
-        status="rose" if u > SIGNIFICANCE * u_err else "rise_not_significant",
+        status=RiseStatus.ROSE if u > SIGNIFICANCE * u_err else RiseStatus.RISE_NOT_SIGNIFICANT,
         speed=u,
         speed_err=u_err,
         window=(float(tm[i0]), float(tm[i1])),

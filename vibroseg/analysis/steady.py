@@ -31,10 +31,11 @@ Rules (docs/analysis.md, "Steady state"):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+from vibroseg.records import SteadyState, Window
 
 #: Fewest whole cycles an average (and its standard error) is taken over.
 MIN_CYCLES = 3
@@ -119,50 +120,22 @@ def mser_truncation(x: NDArray[np.float64], *, d_min: int = 1) -> int:
     return best_d
 
 
-@dataclass(frozen=True, slots=True)
-class Window:
-    """A set of consecutive whole cycles ``[first, last]`` and its time span [s]."""
-
-    first: int
-    last: int
-    t_start: float
-    t_end: float
-    source: str
-
-    @property
-    def n_cycles(self) -> int:
-        return self.last - self.first + 1
-
-    def cycles(self) -> NDArray[np.int64]:
-        return np.arange(self.first, self.last + 1)
-
-    def to_dict(self) -> dict:
-        return {**asdict(self), "n_cycles": self.n_cycles}
-
-
-@dataclass(frozen=True, slots=True)
-class SteadyState:
-    """Result of :func:`steady_state`; ``window`` is None when there is no steady state."""
-
-    window: Window | None
-    n_whole_cycles: int
-    ke_start_cycle: int | None
-    centroid_start_cycle: int | None
-    rule: str = STEADY_RULE
-
-    def to_dict(self) -> dict:
-        return {
-            "window": self.window.to_dict() if self.window else None,
-            "n_whole_cycles": self.n_whole_cycles,
-            "ke_start_cycle": self.ke_start_cycle,
-            "centroid_start_cycle": self.centroid_start_cycle,
-            "skipped_cycles": self.window.first if self.window else None,
-            "rule": self.rule,
-        }
-
-
 def _window(first: int, last: int, period: float, source: str) -> Window:
-    return Window(first, last, first * period, (last + 1) * period, source)
+    return Window(
+        first=first, last=last, t_start=first * period, t_end=(last + 1) * period, source=source
+    )
+
+
+def _steady(
+    window: Window | None, n: int, ke_start: int | None, centroid_start: int | None
+) -> SteadyState:
+    return SteadyState(
+        window=window,
+        n_whole_cycles=n,
+        ke_start_cycle=ke_start,
+        centroid_start_cycle=centroid_start,
+        rule=STEADY_RULE,
+    )
 
 
 def whole_cycles(cycle: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -185,20 +158,20 @@ def steady_state(
     cycles = whole_cycles(cycle)
     n = int(cycles.size)
     if n == 0 or not np.array_equal(cycles, np.arange(cycles[0], cycles[0] + n)):
-        return SteadyState(None, n, None, None)
+        return _steady(None, n, None, None)
     c0 = int(cycles[0])
     n_all = c0 + n
     ke_c = cycle_means(ke, cycle, n_all)[c0:]
     com_c = cycle_means(com_y, cycle, n_all)[c0:]
     if n < MIN_CYCLES + 1:
-        return SteadyState(None, n, None, None)
+        return _steady(None, n, None, None)
     d_ke = mser_truncation(ke_c)
     d_com = mser_truncation(com_c)
     first = c0 + max(d_ke, d_com)
     last = c0 + n - 1
     if last - first + 1 < MIN_CYCLES:
-        return SteadyState(None, n, c0 + d_ke, c0 + d_com)
-    return SteadyState(_window(first, last, period, "steady_state"), n, c0 + d_ke, c0 + d_com)
+        return _steady(None, n, c0 + d_ke, c0 + d_com)
+    return _steady(_window(first, last, period, "steady_state"), n, c0 + d_ke, c0 + d_com)
 
 
 def force_window(

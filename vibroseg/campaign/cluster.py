@@ -22,6 +22,7 @@ from typing import Any
 
 from vibroseg.constants import REASON_WORKER_DIED
 from vibroseg.errors import ConfigError
+from vibroseg.records import RunStatus
 
 JOBQUEUE_EXECUTORS = ("slurm", "pbs")
 #: The batch-job options (``[campaign.cluster]``, the CLI flags); unset ones come from jobqueue.yaml.
@@ -163,9 +164,9 @@ class DaskExecutor:
                 out = fut.result()
             except KilledWorker as exc:
                 why = str(exc).split(". ")[0]  # "... on N different workers, but all ... died"
-                out = {"status": "failed", "reason": f"{REASON_WORKER_DIED}: KilledWorker: {why}"}
+                out = {"status": RunStatus.FAILED, "reason": f"{REASON_WORKER_DIED}: KilledWorker: {why}"}
             except Exception as exc:  # noqa: BLE001 - one task's error fails that run only
-                out = {"status": "failed", "reason": f"worker error: {type(exc).__name__}: {exc}"}
+                out = {"status": RunStatus.FAILED, "reason": f"worker error: {type(exc).__name__}: {exc}"}
             yield futures[fut], out
 
     def cancel(self) -> None:

@@ -31,14 +31,9 @@ import pandas as pd
 from vibroseg import __version__
 from vibroseg.campaign import axes as _axes
 from vibroseg.campaign.spec import CampaignSpec, RunTask
-from vibroseg.constants import (
-    REASON_WORKER_DIED,
-    STATUS_COMPLETE,
-    STATUS_FAILED,
-    STATUS_RUNNING,
-    STATUS_UNSTABLE,
-)
+from vibroseg.constants import REASON_WORKER_DIED
 from vibroseg.errors import ConfigError, VibrosegError
+from vibroseg.records import AlphaStatus, RunState, RunStatus
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json, atomic_write_text, jsonable
@@ -282,7 +277,7 @@ class Campaign:
             run_id=entry["run_id"],
             role="+".join(entry["roles"]),
             dir=entry["dir"],
-            status="missing",
+            status=RunStatus.MISSING,
         )
         row.update(entry.get("values") or {})
         meta = RunDir.read_meta(path)
@@ -302,22 +297,23 @@ class Campaign:
             h_end=rise.get("h_end"),
             h_max=rise.get("h_max"),
         )
-        if row["status"] == STATUS_COMPLETE and not (path / RunDir.SAMPLES_FILE).is_file():
-            row["status"] = "failed"
-        if note and note.startswith(REASON_WORKER_DIED) and row["status"] == STATUS_RUNNING:
-            row["status"] = STATUS_FAILED  # its worker was killed mid-run: nothing runs it now
-        if row["status"] == STATUS_COMPLETE:
-            if RunDir.forces_valid(path):
-                forces = RunDir.read_forces(path) or {}
+        if row["status"] == RunStatus.COMPLETE and not (path / RunDir.SAMPLES_FILE).is_file():
+            row["status"] = RunStatus.FAILED
+        if note and note.startswith(REASON_WORKER_DIED) and row["status"] == RunStatus.RUNNING:
+            row["status"] = RunStatus.FAILED  # its worker was killed mid-run: nothing runs it now
+        if row["status"] == RunStatus.COMPLETE:
+            if (forces := RunDir.read_forces(path)) is not None:
                 row.update(
-                    alpha_status=forces.get("status"),
-                    **{
-                        c: forces.get(c, row[c])
-                        for c in ("U", "U_err", "dpdy", "F_p", "F_d", "alpha")
-                    },
+                    alpha_status=forces.status,
+                    U=forces.rise.U,
+                    U_err=forces.rise.U_err,
+                    dpdy=forces.gradient.dpdy,
+                    F_p=forces.forces.F_p,
+                    F_d=forces.forces.F_d,
+                    alpha=forces.alpha,
                 )
             else:
-                row.update(alpha_status="not_analysed", reason=note)
+                row.update(alpha_status=AlphaStatus.NOT_ANALYSED, reason=note)
         elif note and not row["reason"]:
             row["reason"] = note
         return row
@@ -331,8 +327,14 @@ class Campaign:
         df = pd.read_csv(
             path,
             # run ids and directory names are text even when they look like numbers
-            dtype={"reason": str, "status": str, "alpha_status": str, "role": str,
-                   "run_id": str, "dir": str},  # fmt: skip
+            dtype={
+                "reason": str,
+                "status": str,
+                "alpha_status": str,
+                "role": str,
+                "run_id": str,
+                "dir": str,
+            },  # fmt: skip
         )
         if role is not None:
             df = df[df["role"].fillna("").str.split("+").apply(lambda rs: role in rs)]
@@ -343,7 +345,7 @@ class Campaign:
     def complete_runs(self, *, role: str | None = None) -> pd.DataFrame:
         """The summary rows of the complete runs (optionally with ``role``)."""
         df = self.summary(role=role)
-        return df[df["status"] == STATUS_COMPLETE]
+        return df[df["status"] == RunStatus.COMPLETE]
 
     # ------------------------------------------------------------- outputs
     @property
@@ -395,19 +397,19 @@ def _sort_key(value: Any) -> tuple[int, Any]:
     return (1, str(value))
 
 
-def run_state(run_dir: Path) -> str:
+def run_state(run_dir: Path) -> RunState:
     """``done`` (complete and analysed), ``analyze`` (complete, forces.json
     missing or invalid), ``unstable`` (kept), ``resume`` (cut off after a
     checkpoint) or ``run`` (missing or cut off)."""
     try:
         rd = RunDir(run_dir, require_complete=False)
     except VibrosegError:
-        return "run"
+        return RunState.RUN
     if rd.is_complete:
-        return "done" if rd.has_forces else "analyze"
-    if rd.status == STATUS_UNSTABLE:
-        return "unstable"
-    return "resume" if RunDir.read_checkpoint(run_dir) is not None else "run"
+        return RunState.DONE if rd.has_forces else RunState.ANALYZE
+    if rd.status == RunStatus.UNSTABLE:
+        return RunState.UNSTABLE
+    return RunState.RESUME if RunDir.read_checkpoint(run_dir) is not None else RunState.RUN
 
 
 def _cell(value: Any) -> Any:

@@ -17,6 +17,7 @@ from pathlib import Path
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.resume import plan_states
 from vibroseg.campaign.spec import ROLE_SWEEP, CampaignSpec, RunTask, plan_runs
+from vibroseg.records import RunState
 from vibroseg.run.estimate import campaign_seconds, run_steps, steps_per_s
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
@@ -42,7 +43,7 @@ def sweep_seconds(spec: CampaignSpec, scene: Scene) -> float:
 
 
 #: Run states (:func:`vibroseg.campaign.resume.plan_states`) that integrate time steps.
-STATES_TO_RUN = ("run", "resume", "extend")
+STATES_TO_RUN = tuple(s for s in RunState if s.simulates)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,11 +116,11 @@ def sweep_plan(directory: str | Path, spec: CampaignSpec, scene: Scene) -> Sweep
 def _steps_left(camp: Campaign, task: RunTask, state: str, source: str | None) -> int:
     """Steps a run in ``state`` still integrates (a whole run when unknown)."""
     total = run_steps(task.scene)
-    if state == "resume":  # a checkpoint's step counts from the start of vibration
+    if state == RunState.RESUME:  # a checkpoint's step counts from the start of vibration
         step = (RunDir.read_checkpoint(camp.run_path(task)) or {}).get("step")
         production = Schedule.for_scene(task.scene).production_steps
         return max(production - int(step), 0) if step is not None else total
-    if state == "extend" and source is not None:
+    if state == RunState.EXTEND and source is not None:
         meta = RunDir.read_meta(source) or {}
         done = (meta.get("scene") or {}).get("numerics", {}).get("duration")
         if done is not None:

@@ -33,10 +33,11 @@ from vibroseg.campaign.cluster import DaskExecutor
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.resume import plan_states, run_task
 from vibroseg.campaign.spec import K_HELP, ROLE_SWEEP, CampaignSpec, RunTask, plan_runs
-from vibroseg.constants import REASON_WORKER_DIED, STATUS_COMPLETE
+from vibroseg.constants import REASON_WORKER_DIED
 from vibroseg.engine import get_engine
 from vibroseg.errors import ConfigError, VibrosegError
 from vibroseg.progress import campaign_bar
+from vibroseg.records import RunState, RunStatus
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
 from vibroseg.viz.figures import save_profile
@@ -95,7 +96,7 @@ def execute_task(
     """
     _worker_init()
     path = Path(out)
-    if state in ("run", "resume", "extend"):  # campaign.resume: what each state does
+    if RunState(state).simulates:  # campaign.resume: what each state does
         try:
             with _engine_lock(engine):
                 extended = run_task(
@@ -109,7 +110,7 @@ def execute_task(
                     extra_meta=extra_meta,
                 )
             if extended and analyze is None:  # extend_run redid the default analysis
-                return {"status": STATUS_COMPLETE, "reason": None}
+                return {"status": RunStatus.COMPLETE, "reason": None}
         except VibrosegError as exc:
             return {"status": _status(path), "reason": str(exc).splitlines()[0]}
         except KeyboardInterrupt:  # SIGINT or SIGTERM: run_scene recorded "interrupted"
@@ -118,10 +119,10 @@ def execute_task(
         (analyze or default_analyze)(path, analysis)
     except Exception as exc:  # noqa: BLE001 - the run stays complete; the row says why
         return {
-            "status": STATUS_COMPLETE,
+            "status": RunStatus.COMPLETE,
             "reason": f"analysis failed: {type(exc).__name__}: {exc}",
         }
-    return {"status": STATUS_COMPLETE, "reason": None}
+    return {"status": RunStatus.COMPLETE, "reason": None}
 
 
 #: Engines that run inside the worker process (LAMMPS through its library); the others
@@ -159,7 +160,7 @@ def _claimed(markers: str, token: str, fn: Callable[..., Any], *args: Any, **kw:
 
 def _status(path: Path) -> str:
     meta = RunDir.read_meta(path)
-    return "failed" if meta is None else str(meta.get("status"))
+    return RunStatus.FAILED if meta is None else str(meta.get("status"))
 
 
 class LocalExecutor:
@@ -232,7 +233,7 @@ class LocalExecutor:
                     f"{REASON_WORKER_DIED}: its worker process died on all {n} attempts "
                     "(killed, a segfault or out of memory)"
                 )
-                dead.append((item, {"status": "failed", "reason": reason}))
+                dead.append((item, {"status": RunStatus.FAILED, "reason": reason}))
                 continue
             new = self.submit(fn, *args, **kwargs)
             attempts[self._calls[new][0]] = n
@@ -278,7 +279,7 @@ def _result(fut: cf.Future) -> dict[str, Any]:
     try:
         return fut.result()
     except Exception as exc:  # noqa: BLE001 - one run's error fails that run, not the sweep
-        return {"status": "failed", "reason": f"worker error: {type(exc).__name__}: {exc}"}
+        return {"status": RunStatus.FAILED, "reason": f"worker error: {type(exc).__name__}: {exc}"}
 
 
 def make_executor(spec: CampaignSpec) -> LocalExecutor | DaskExecutor:
@@ -366,7 +367,7 @@ def sweep(
 
 def _execute(camp, executor, spec, tasks, index, analyze, progress) -> SweepResult:
     states, sources = plan_states(camp, tasks, spec.engine)
-    todo = [t for t in tasks if states[t.run_id] in ("run", "analyze", "resume", "extend")]
+    todo = [t for t in tasks if RunState(states[t.run_id]).todo]
     futures: dict[Any, RunTask] = {}
     notes: dict[str, str] = {}
     bar = campaign_bar(len(tasks), enabled=progress)
@@ -406,7 +407,7 @@ def _execute(camp, executor, spec, tasks, index, analyze, progress) -> SweepResu
     failures = [
         (r["k"], r["seed"], r["status"], r["reason"] or "")
         for r in rows
-        if r["status"] != STATUS_COMPLETE
+        if r["status"] != RunStatus.COMPLETE
     ]
     return SweepResult(
         camp.path,

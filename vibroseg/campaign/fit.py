@@ -20,6 +20,7 @@ from vibroseg.campaign.spec import ROLE_SWEEP
 from vibroseg.errors import FitError
 from vibroseg.fitting import alpha_per_k, calibrate_lambda, fit_alpha, rise_threshold
 from vibroseg.fitting.alpha import PER_K_METHOD
+from vibroseg.records import FitStatus, RiseStatus
 from vibroseg.viz import figures as plot
 
 #: Fewer k values with a fitted alpha than this cannot be fitted.
@@ -33,7 +34,8 @@ def climbed(df: pd.DataFrame) -> pd.Series:
     (``rise_not_significant``); whether intruders rise at a k is a question for its
     seeds together, so the rise threshold counts every climb with U > 0."""
     speed = pd.to_numeric(df["U"], errors="coerce")
-    return df["rise_status"].isin(("rose", "rise_not_significant")) & (speed > 0)
+    climb = df["rise_status"].map(lambda s: isinstance(s, str) and RiseStatus(s).climbed)
+    return climb.astype(bool) & (speed > 0)
 
 
 def complete_runs(camp: Campaign, role: str) -> pd.DataFrame:
@@ -47,18 +49,18 @@ def run_forces(camp: Campaign, df: pd.DataFrame) -> pd.DataFrame:
     10^lambda), from each run's forces.json."""
     rows = []
     for _, row in df.iterrows():
-        data = camp.run(row).forces
-        lam0 = _num(data.get("lambda", paper.LAMBDA))
-        fd = _num(data.get("F_d"))
+        rec = camp.run(row).forces
+        terms, lam0 = rec.forces, _num(rec.forces.lam)
+        fd = _num(terms.F_d)
         rows.append(
             {
-                "W": -_num(data.get("G")),
-                "F_p": _num(data.get("F_p")),
+                "W": -_num(terms.G),
+                "F_p": _num(terms.F_p),
                 "F_d": fd,
                 "lam0": lam0,
                 "drag0": abs(fd) * 10.0 ** (-lam0),
-                "U": _num(data.get("U")),
-                "nu_max": _num(data.get("nu_max")),
+                "U": _num(rec.rise.U),
+                "nu_max": _num(terms.nu_max),
             }
         )
     return pd.DataFrame(rows, index=df.index)
@@ -123,7 +125,7 @@ def fit_campaign(
     eq12 = dict(paper.EQ12)
     df = complete_runs(camp, ROLE_SWEEP)
     record: dict[str, Any] = {
-        "status": "ok",
+        "status": FitStatus.OK,
         "reason": None,
         "n_runs": int(len(df)),
         "paper": {"eq12": eq12, "source": paper.EQ12_SOURCE},
@@ -147,7 +149,7 @@ def fit_campaign(
         )
         record["rise_threshold"] = rt.to_dict()
     except FitError as exc:
-        record["rise_threshold"] = {"status": "undefined", "reason": str(exc)}
+        record["rise_threshold"] = {"status": FitStatus.UNDEFINED, "reason": str(exc)}
     try:
         f = run_forces(camp, df)
         record["lambda"] = lambda_record(camp, df, f, calibrate_lambda, confidence)
@@ -179,12 +181,12 @@ def fit_campaign(
         table["alpha_fit"] = res.predict(table["k"])
         record["per_k"] = table.to_dict(orient="records")
     except FitError as exc:
-        record.update(status="insufficient", reason=str(exc))
+        record.update(status=FitStatus.INSUFFICIENT, reason=str(exc))
     path = camp.write_alpha_fit(record)
     if figure:
         fig = camp.path / camp.file_name(Campaign.FIG_ALPHA)  # tagged in a group
         plot.save(plot.alpha_figure(record), fig, tight=True)
-    if record["status"] != "ok":
+    if record["status"] != FitStatus.OK:
         raise FitError(f"{path}: {record['reason']}")
     return record
 
@@ -209,7 +211,7 @@ def fit_groups(camp: Campaign, **options: Any) -> dict[str, Any]:
         try:
             rec = fit_campaign(view, **options)
         except FitError:
-            rec = view.alpha_fit or {"status": "insufficient", "reason": "no record"}
+            rec = view.alpha_fit or {"status": FitStatus.INSUFFICIENT, "reason": "no record"}
         groups.append(
             {
                 "values": values,
@@ -219,9 +221,9 @@ def fit_groups(camp: Campaign, **options: Any) -> dict[str, Any]:
                 "lambda": rec.get("lambda"),
             }
         )
-    n_ok = sum(g["status"] == "ok" for g in groups)
+    n_ok = sum(g["status"] == FitStatus.OK for g in groups)
     record = {
-        "status": "ok" if n_ok else "insufficient",
+        "status": FitStatus.OK if n_ok else FitStatus.INSUFFICIENT,
         "reason": None if n_ok else "no group of axis values could be fitted (see groups)",
         "axes": camp.axes,
         "groups": groups,
@@ -237,7 +239,7 @@ def fit_groups(camp: Campaign, **options: Any) -> dict[str, Any]:
 def fit_record(camp: Campaign) -> dict[str, Any] | None:
     """``alpha_fit.json`` when it holds a fit, else None."""
     rec = camp.alpha_fit
-    return rec if rec and rec.get("status") == "ok" and rec.get("fit") else None
+    return rec if rec and rec.get("status") == FitStatus.OK and rec.get("fit") else None
 
 
 def _num(v: Any) -> float:

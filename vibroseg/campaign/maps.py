@@ -22,6 +22,7 @@ from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.spec import ROLE_SWEEP
 from vibroseg.constants import GRAVITY
 from vibroseg.errors import ConfigError
+from vibroseg.records import AlphaStatus, RiseStatus, RunStatus
 from vibroseg.stats import mean_ci
 from vibroseg.viz import figures
 from vibroseg.viz.figures import save
@@ -52,17 +53,17 @@ MAP_COLUMNS = (
 def _z_values(df: pd.DataFrame, z: str, d_small: float) -> pd.Series:
     num = lambda c: pd.to_numeric(df[c], errors="coerce")  # noqa: E731
     if z == "rise_speed":
-        return num("U").where(df["rise_status"] == "rose")
+        return num("U").where(df["rise_status"] == RiseStatus.ROSE)
     if z == "equilibrium_height":
         return num("h_end")
     if z == "alpha":
-        return num("alpha").where(df["alpha_status"] == "ok")
+        return num("alpha").where(df["alpha_status"] == AlphaStatus.OK)
     if z == "climb":  # the cell-level reading: its interval over seeds, whatever each run's status
         return num("h_end") - num("h_start")
     if z == "fitted_speed":  # the seeds' scatter, not each fit's own error, makes its interval
         return num("U")
     d = num("particles.d_small") if "particles.d_small" in df else d_small
-    return num("U").where(df["rise_status"] == "rose") / np.sqrt(GRAVITY * num("k") * d)
+    return num("U").where(df["rise_status"] == RiseStatus.ROSE) / np.sqrt(GRAVITY * num("k") * d)
 
 
 def map_table(
@@ -100,8 +101,8 @@ def map_table(
     df = df.assign(_z=_z_values(df, z, camp.scene.particles.d_small))
     rows = []
     for (xv, yv), g in df.groupby([x, y], sort=True):
-        done = g[g["status"] == "complete"]
-        rose = int((done["rise_status"] == "rose").sum())
+        done = g[g["status"] == RunStatus.COMPLETE]
+        rose = int((done["rise_status"] == RiseStatus.ROSE).sum())
         mean, half, n = mean_ci(done["_z"].to_numpy(float), confidence)
         rows.append(
             {

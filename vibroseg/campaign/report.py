@@ -18,7 +18,7 @@ from vibroseg.analysis.rise import height_cycle_means
 from vibroseg.campaign.bed_section import bed_section
 from vibroseg.campaign.directory import Campaign
 from vibroseg.campaign.maps import report_maps
-from vibroseg.constants import STATUS_COMPLETE
+from vibroseg.records import FitStatus, RiseStatus, RunStatus
 from vibroseg.rundir import RunDir
 from vibroseg.stats import per_k_mean
 from vibroseg.viz import figures as plot
@@ -61,7 +61,7 @@ def _table(rows: list[list[Any]], header: list[str]) -> list[str]:
 
 
 def _conventions(camp: Campaign, df: pd.DataFrame) -> list[str]:
-    done = df[df["status"] == STATUS_COMPLETE]
+    done = df[df["status"] == RunStatus.COMPLETE]
     if done.empty:
         return ["No complete run: no conventions to show."]
     run = camp.run_path(done.iloc[0]["dir"])
@@ -71,13 +71,14 @@ def _conventions(camp: Campaign, df: pd.DataFrame) -> list[str]:
         lines.append(f"- **{key}**: {value}")
     if (meta.get("rise") or {}).get("rule"):
         lines.append(f"- **rise speed**: {meta['rise']['rule']}")
-    forces = RunDir.read_forces(run) or {}
+    record = RunDir.read_forces(run)
+    forces = record.to_json() if record is not None else {}
     for key, value in sorted(forces.items()):
         if isinstance(value, str) and (
             "rule" in key or "convention" in key or key.endswith("_method")
         ):
             lines.append(f"- **{key}** (analysis): {value}")
-    for key, value in sorted((forces.get("conventions") or {}).items()):
+    for key, value in sorted((record.conventions if record is not None else {}).items()):
         lines.append(f"- **{key}** (analysis): {value}")
     return lines
 
@@ -108,7 +109,7 @@ def write_report(directory: str | Path) -> Path:
         ),
         "",
     ]
-    bad = df[df["status"] != STATUS_COMPLETE]
+    bad = df[df["status"] != RunStatus.COMPLETE]
     if not bad.empty:
         lines += ["## Runs that did not complete", ""]
         lines += _table(
@@ -120,13 +121,13 @@ def write_report(directory: str | Path) -> Path:
     rows = []
     keys = [*camp.axes, "k"]  # one row per group of axis values and k
     for key, g in df.groupby(keys):
-        c = g[g["status"] == STATUS_COMPLETE]
+        c = g[g["status"] == RunStatus.COMPLETE]
         rows.append(
             [
                 *(key if isinstance(key, tuple) else (key,)),
                 len(g),
                 len(c),
-                int((c["rise_status"] == "rose").sum()),
+                int((c["rise_status"] == RiseStatus.ROSE).sum()),
                 pd.to_numeric(c["U"], errors="coerce").mean(),
                 int(np.isfinite(pd.to_numeric(c["alpha"], errors="coerce")).sum()),
                 ", ".join(sorted(set(c["alpha_status"].dropna()))),
@@ -166,7 +167,7 @@ def _fit_section(camp: Campaign) -> list[str]:
         return ["Not fitted yet: `vibroseg fit-alpha`."]
     paper = rec["paper"]["eq12"]
     lines = []
-    if rec["status"] != "ok":
+    if rec["status"] != FitStatus.OK:
         lines += [f"No fit: {rec['reason']}", ""]
     fit = rec.get("fit")
     rows = [
@@ -233,7 +234,7 @@ def campaign_figures(camp: Campaign) -> dict[str, Path]:
         out["rise_curves"] = plot.save(
             plot.rise_curves_figure(curves), camp.path / Campaign.FIG_RISE_CURVES, tight=True
         )
-        rose = df[df["rise_status"] == "rose"]
+        rose = df[df["rise_status"] == RiseStatus.ROSE]
         pool = rose if not rose.empty else df
         row = pool.iloc[int(np.argmin(np.abs(pool["k"].to_numpy() - FIG4_K)))]
         t, y, meta = _trajectory(camp, row)
@@ -245,7 +246,7 @@ def campaign_figures(camp: Campaign) -> dict[str, Path]:
             camp.path / Campaign.FIG_RISE_WINDOW,
             tight=True,
         )
-    rose = df[df["rise_status"] == "rose"]
+    rose = df[df["rise_status"] == RiseStatus.ROSE]
     speed = per_k_mean(rose, "U") if not rose.empty else None
     out["rise_speed"] = plot.save(
         plot.speed_figure(speed, paper.table2()), camp.path / Campaign.FIG_SPEED, tight=True

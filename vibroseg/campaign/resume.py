@@ -22,8 +22,8 @@ from typing import Any
 
 from vibroseg.campaign.directory import Campaign, run_state
 from vibroseg.campaign.spec import RunTask
-from vibroseg.constants import STATUS_COMPLETE
 from vibroseg.engine.restart import FINAL_STEM, restart_paths
+from vibroseg.records import RunState, RunStatus
 from vibroseg.run.execute import lineage, run_scene
 from vibroseg.run.extend import extend_run
 from vibroseg.rundir import RunDir
@@ -41,8 +41,8 @@ def plan_states(
     states = {t.run_id: run_state(camp.run_path(t)) for t in tasks}
     sources: dict[str, str] = {}
     if engine not in RESTARTABLE_ENGINES:
-        return {r: "run" if s == "resume" else s for r, s in states.items()}, sources
-    missing = [t for t in tasks if states[t.run_id] == "run" and not camp.run_path(t).exists()]
+        return {r: RunState.RUN if s == RunState.RESUME else s for r, s in states.items()}, sources
+    missing = [t for t in tasks if states[t.run_id] == RunState.RUN and not camp.run_path(t).exists()]
     if not missing:
         return states, sources
     info = camp.record.get("engine") or {}
@@ -53,7 +53,7 @@ def plan_states(
         if t.scene.numerics.stop_rule != "off":
             continue
         if hit is not None and hit[1] <= t.scene.numerics.duration:
-            states[t.run_id], sources[t.run_id] = "extend", str(hit[0])
+            states[t.run_id], sources[t.run_id] = RunState.EXTEND, str(hit[0])
     return states, sources
 
 
@@ -72,7 +72,7 @@ def run_task(
     the run was extended (its analysis is then already redone)."""
     out = Path(out)
     sc = Scene.from_dict(scene)
-    if state == "extend" and source is not None:
+    if state == RunState.EXTEND and source is not None:
         extend_into(Path(source), out, sc.numerics.duration, analysis=analysis)
         return True
     run_scene(
@@ -83,7 +83,7 @@ def run_task(
         overwrite=True,
         extra_meta=extra_meta,
         checkpoint_every=checkpoint_every,
-        resume=state == "resume",
+        resume=state == RunState.RESUME,
     )
     return False
 
@@ -111,7 +111,7 @@ def complete_by_lineage(camp: Campaign) -> dict[str, tuple[Path, float]]:
     best: dict[str, tuple[Path, float]] = {}
     for path in camp.run_dirs():
         meta = RunDir.read_meta(path)
-        if not meta or meta.get("status") != STATUS_COMPLETE or not meta.get("lineage"):
+        if not meta or meta.get("status") != RunStatus.COMPLETE or not meta.get("lineage"):
             continue  # runs written before lineages were recorded are never extended
         if not all(p.is_file() for p in restart_paths(path, FINAL_STEM)):
             continue  # no restart point to continue from: such a run is rerun

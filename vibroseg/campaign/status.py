@@ -19,25 +19,18 @@ from pathlib import Path
 from typing import Any
 
 from vibroseg.campaign.directory import Campaign
-from vibroseg.constants import (
-    STATUS_COMPLETE,
-    STATUS_FAILED,
-    STATUS_INTERRUPTED,
-    STATUS_RUNNING,
-    STATUS_UNSTABLE,
-)
+from vibroseg.records import RunStatus
 from vibroseg.rundir import RunDir
 from vibroseg.scene.schedule import Schedule
 
-STATUS_QUEUED = "queued"
 #: The statuses ``vibroseg status`` counts, in the order it prints them.
 STATUSES = (
-    STATUS_COMPLETE,
-    STATUS_RUNNING,
-    STATUS_INTERRUPTED,
-    STATUS_FAILED,
-    STATUS_UNSTABLE,
-    STATUS_QUEUED,
+    RunStatus.COMPLETE,
+    RunStatus.RUNNING,
+    RunStatus.INTERRUPTED,
+    RunStatus.FAILED,
+    RunStatus.UNSTABLE,
+    RunStatus.QUEUED,
 )
 
 
@@ -64,16 +57,16 @@ def campaign_status(path: str | Path) -> dict[str, Any]:
         runs.append(_run(camp, entry))
     counts = Counter(r["status"] for r in runs)
     reasons = Counter(
-        f"{r['status']}: {r['reason']}" for r in runs if r["reason"] and r["status"] != "complete"
+        f"{r['status']}: {r['reason']}" for r in runs if r["reason"] and r["status"] != RunStatus.COMPLETE
     )
-    done = [r for r in runs if r["status"] == STATUS_COMPLETE and _finite(r["steps_per_s"])]
+    done = [r for r in runs if r["status"] == RunStatus.COMPLETE and _finite(r["steps_per_s"])]
     mean_speed = sum(r["steps_per_s"] for r in done) / len(done) if done else None
-    running = [r for r in runs if r["status"] == STATUS_RUNNING and r["alive"] is not False]
+    running = [r for r in runs if r["status"] == RunStatus.RUNNING and r["alive"] is not False]
     left_running = [r["seconds_left"] for r in running if r["seconds_left"] is not None]
     queued_steps = sum(
         r["total_steps"]
         for r in runs
-        if r["status"] != STATUS_COMPLETE and r not in running and r["status"] != STATUS_UNSTABLE
+        if r["status"] != RunStatus.COMPLETE and r not in running and r["status"] != RunStatus.UNSTABLE
     )
     parallel = max(1, len(running))
     eta = None
@@ -87,7 +80,7 @@ def campaign_status(path: str | Path) -> dict[str, Any]:
         "n_runs": len(runs),
         "counts": {s: counts.get(s, 0) for s in STATUSES},
         "reasons": dict(reasons.most_common()),
-        "running": [r for r in runs if r["status"] == STATUS_RUNNING],
+        "running": [r for r in runs if r["status"] == RunStatus.RUNNING],
         "mean_steps_per_s": mean_speed,
         "seconds_left": eta,
         "estimate": (
@@ -106,7 +99,7 @@ def _run(camp: Campaign, entry: dict[str, Any]) -> dict[str, Any]:
         "k": entry["k"],
         "seed": entry["seed"],
         "dir": entry["dir"],
-        "status": STATUS_QUEUED,
+        "status": RunStatus.QUEUED,
         "reason": None,
         "host": None,
         "pid": None,
@@ -119,8 +112,8 @@ def _run(camp: Campaign, entry: dict[str, Any]) -> dict[str, Any]:
         row["total_steps"] = _steps(camp, entry)
         return row
     status = str(meta.get("status"))
-    if status == STATUS_COMPLETE and not RunDir(path, require_complete=False).is_complete:
-        status = STATUS_FAILED  # says complete but its files are not all there
+    if status == RunStatus.COMPLETE and not RunDir(path, require_complete=False).is_complete:
+        status = RunStatus.FAILED  # says complete but its files are not all there
     row.update(
         status=status,
         reason=meta.get("reason"),
@@ -129,7 +122,7 @@ def _run(camp: Campaign, entry: dict[str, Any]) -> dict[str, Any]:
         steps_per_s=meta.get("steps_per_s"),
         total_steps=_meta_steps(meta),
     )
-    if status == STATUS_RUNNING:
+    if status == RunStatus.RUNNING:
         row["alive"] = pid_alive(row["host"], row["pid"])
         beat = RunDir.read_progress(path) or {}
         speed, step, total = beat.get("steps_per_s"), beat.get("step"), beat.get("total_steps")

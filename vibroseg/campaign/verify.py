@@ -18,6 +18,7 @@ from vibroseg.campaign.executor import sweep
 from vibroseg.campaign.fit import complete_runs, fit_record, net_force, run_forces
 from vibroseg.campaign.spec import ROLE_VERIFY
 from vibroseg.fitting import alpha_per_k, predict_alpha
+from vibroseg.records import FitStatus
 from vibroseg.stats import per_k_mean
 
 VERIFY_CSV, VERIFY_MD = Campaign.VERIFY_CSV, Campaign.VERIFY_MD
@@ -113,7 +114,7 @@ def verify_table(camp: Campaign, ks: tuple[float, ...]) -> dict[str, Any]:
     buf = io.StringIO()
     table.to_csv(buf, index=False, float_format="%.6g")
     camp.write_text(VERIFY_CSV, buf.getvalue())
-    status = "ok" if fit_rec else "no_fit"
+    status = FitStatus.OK if fit_rec else FitStatus.NO_FIT
     reason = (
         None
         if fit_rec
@@ -157,8 +158,8 @@ def verify_groups(camp: Campaign, ks: tuple[float, ...] | None, **options: Any) 
     table.to_csv(buf, index=False, float_format="%.6g")
     camp.write_text(VERIFY_CSV, buf.getvalue())
     camp.write_text(VERIFY_MD, "\n".join(sections))
-    status = "ok" if "ok" in statuses else "no_fit"
-    reason = None if status == "ok" else "no group has an alpha fit (fit the campaign first)"
+    status = FitStatus.OK if FitStatus.OK in statuses else FitStatus.NO_FIT
+    reason = None if status == FitStatus.OK else "no group has an alpha fit (fit the campaign first)"
     return {"table": table, "status": status, "reason": reason, "sweep": result}
 
 

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import click
 
-from vibroseg.analysis import AnalysisOptions
-from vibroseg.analysis.core import GRADIENT_ESTIMATORS, GRADIENT_SOURCES
+from vibroseg.analysis.options import GRADIENT_ESTIMATORS, GRADIENT_SOURCES, AnalysisOptions
 from vibroseg.analysis.profile import STREAMING_MEANS
 from vibroseg.cli import options as opt
 from vibroseg.cli.output import json_mode, result, say
@@ -17,7 +16,7 @@ from vibroseg.cli.output import json_mode, result, say
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(AnalysisOptions)}
 
 
-def _fmt(value, err=None, unit: str = "", spec: str = ".4g") -> str:
+def _fmt(value: float | None, err: float | None = None, unit: str = "", spec: str = ".4g") -> str:
     if value is None:
         return "undefined"
     text = format(value, spec)
@@ -145,33 +144,33 @@ def analyze_command(
         from vibroseg.viz.figures import save_profile
 
         save_profile(analysis)
-    f = analysis.forces
-    result({"run": str(run_dir), "forces": f}, as_json=as_json)
-    win = f["force_window"]
+    rec = analysis.forces
+    result({"run": str(run_dir), "forces": rec.to_json()}, as_json=as_json)
+    pw, prof, win = rec.windows.profile_window, rec.profile, rec.windows.force_window
+    grad, f = rec.gradient, rec.forces
     say(
-        f"analysed {run_dir}: {f['n_slabs']} slabs of {f['slab_height']:.4g} m, "
-        f"{f['profile_window']['n_cycles']} steady cycles from t = "
-        f"{f['profile_window']['t_start']:.3f} s ({f['streaming_mean']} streaming)"
+        f"analysed {run_dir}: {prof.n_slabs} slabs of {prof.slab_height:.4g} m, "
+        f"{pw.n_cycles} steady cycles from t = {pw.t_start:.3f} s "
+        f"({prof.streaming_mean} streaming)"
     )
     if win:
         say(
-            f"force window {win['t_start']:.3f}-{win['t_end']:.3f} s ({win['source']}), "
-            f"intruder at y = {_fmt(f['intruder_height'], unit='m', spec='.4f')}"
+            f"force window {win.t_start:.3f}-{win.t_end:.3f} s ({win.source}), "
+            f"intruder at y = {_fmt(grad.intruder_height, unit='m', spec='.4f')}"
         )
     say(
-        f"dp/dy = {_fmt(f['dpdy'], f['dpdy_err'], 'Pa/m')} ({f['dpdy_source']}); "
-        f"hydrostatic {_fmt(f['dpdy_hydrostatic'], f['dpdy_hydrostatic_err'], 'Pa/m')}"
+        f"dp/dy = {_fmt(grad.dpdy, grad.dpdy_err, 'Pa/m')} ({grad.dpdy_source}); "
+        f"hydrostatic {_fmt(grad.dpdy_hydrostatic, grad.dpdy_hydrostatic_err, 'Pa/m')}"
     )
     say(
-        f"F_p = {_fmt(f['F_p'], f['F_p_err'], 'N/m')}, F_d = "
-        f"{_fmt(f['F_d'], f['F_d_err'], 'N/m')}, "
-        f"G = {_fmt(f['G'], unit='N/m')}, U = {_fmt(f['U'], f['U_err'], 'm/s')}, "
-        f"Fr = {_fmt(f['Fr'])}, nu_max = {_fmt(f['nu_max'], spec='.3f')}"
+        f"F_p = {_fmt(f.F_p, f.F_p_err, 'N/m')}, F_d = {_fmt(f.F_d, f.F_d_err, 'N/m')}, "
+        f"G = {_fmt(f.G, unit='N/m')}, U = {_fmt(rec.rise.U, rec.rise.U_err, 'm/s')}, "
+        f"Fr = {_fmt(f.Fr)}, nu_max = {_fmt(f.nu_max, spec='.3f')}"
     )
-    for warning in f["warnings"]:
+    for warning in f.warnings:
         say(f"warning: {warning}")
-    if f["alpha"] is None:
+    if f.alpha is None:
         raise AnalysisError(
-            f"alpha undefined ({f['status']}): {f['reason']}; wrote {run_dir}/forces.json"
+            f"alpha undefined ({f.status}): {f.reason}; wrote {run_dir}/forces.json"
         )
-    say(f"alpha = {_fmt(f['alpha'], f['alpha_err'])}")
+    say(f"alpha = {_fmt(f.alpha, f.alpha_err)}")

@@ -47,8 +47,9 @@ def extend_command(run: Path, duration: float, as_json: bool, no_progress: bool)
         f"{run}: extended from {ext['from_duration']:g} s to {ext['to_duration']:g} s "
         f"({ext['n_steps']:,} steps in {ext['wall_time_s']:.1f} s); run id {m['run_id']}"
     )
-    forces = rd.forces if rd.has_forces else {}
-    say(f"alpha = {forces.get('alpha')} ({forces.get('status')})")
+    rec = rd.forces if rd.has_forces else None
+    say(f"alpha = {rec.alpha if rec else None} ({rec.status if rec else None})")
+    forces = rec.to_json() if rec is not None else {}
     result(
         {
             "run": str(run),

@@ -6,6 +6,7 @@ import click
 
 from vibroseg.cli import options as opt
 from vibroseg.cli.output import json_mode, progress_enabled, result, say
+from vibroseg.records import RiseStatus
 
 
 def _scene_and_engine(func):
@@ -82,13 +83,13 @@ def run_command(
         f"run {m['run_id']} complete: {m['n_steps']:,} steps in {m['wall_time_s']:.1f} s "
         f"({m['steps_per_s']:,.0f} steps/s) -> {out}"
     )
-    if rise["status"] == "rose":
+    if rise["status"] == RiseStatus.ROSE:
         say(
             f"intruder rose at U = {rise['speed']:.4g} ± {rise['speed_err']:.2g} m/s "
             f"(window {rise['window'][0]:.2f}-{rise['window'][1]:.2f} s, "
             f"from {rise['h_start']:.3f} m to {rise['h_end']:.3f} m)"
         )
-    elif rise["status"] == "did_not_rise":
+    elif rise["status"] == RiseStatus.DID_NOT_RISE:
         say(
             f"intruder did not rise (climb {rise['h_max'] - rise['h_start']:.4f} m "
             f"< {rise['min_climb']:.3g} m)"

@@ -11,9 +11,10 @@ import click
 from vibroseg.cli import EXIT_PHYSICS
 from vibroseg.cli import options as opt
 from vibroseg.cli.output import CLI_LOGGER, json_mode, progress_enabled, result, say
+from vibroseg.records import RunStatus
 
 #: Statuses ``--json`` always lists the run ids of (empty when none).
-LISTED_STATUSES = ("complete", "failed", "unstable")
+LISTED_STATUSES = (RunStatus.COMPLETE, RunStatus.FAILED, RunStatus.UNSTABLE)
 
 
 @click.command("sweep", context_settings=opt.CONTEXT_SETTINGS)

@@ -10,6 +10,7 @@ import click
 from vibroseg.cli import EXIT_PHYSICS
 from vibroseg.cli import options as opt
 from vibroseg.cli.output import json_mode, progress_enabled, result, say
+from vibroseg.records import FitStatus
 
 
 @click.command("verify", context_settings=opt.CONTEXT_SETTINGS)
@@ -41,6 +42,6 @@ def verify_command(campaign, k, workers, no_progress, as_json) -> None:
     )
     say(out["sweep"].summary_line())
     say((Campaign(campaign).read_text(VERIFY_MD) or "").rstrip())
-    if out["status"] != "ok":
+    if out["status"] != FitStatus.OK:
         click.echo(f"vibroseg: {out['reason']}", err=True)
         sys.exit(EXIT_PHYSICS)

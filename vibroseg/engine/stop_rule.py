@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from vibroseg.analysis.rise import END_FRACTION, height_cycle_means, planned_cycles, rise_speed
+from vibroseg.records import RiseStatus
 from vibroseg.rundir import SampleRecorder
 from vibroseg.scene.sections import STOP_RULES
 from vibroseg.stats import autocorrelation_time
@@ -63,7 +64,7 @@ PLATEAU_FRACTION = 0.5
 #: Two checks agree on the rise window when both ends moved by at most this many cycles.
 WINDOW_TOLERANCE_CYCLES = 2.0
 
-CLIMBED = ("rose", "rise_not_significant")
+CLIMBED = tuple(s for s in RiseStatus if s.climbed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +121,7 @@ def decide(
         t, y, period, min_climb=min_climb, bed_com=bed_com, planned_cycles=planned_cycles
     )
     window = tuple(r.window) if r.window is not None else None
-    if r.status == "did_not_rise":
+    if r.status == RiseStatus.DID_NOT_RISE:
         return StopCheck(now, now >= NO_RISE_TIME - 1e-9, "no_rise", r.status, None, None)
     if r.status not in CLIMBED or window is None:
         return StopCheck(now, False, None, r.status, window, None)

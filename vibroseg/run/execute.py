@@ -27,11 +27,6 @@ from vibroseg.constants import (
     INITIAL_DATA_FILE,
     META_FILE,
     RUN_SCHEMA,
-    STATUS_COMPLETE,
-    STATUS_FAILED,
-    STATUS_INTERRUPTED,
-    STATUS_RUNNING,
-    STATUS_UNSTABLE,
     TRAJECTORY_COLUMNS,
 )
 from vibroseg.engine import EngineResult, get_engine
@@ -39,6 +34,7 @@ from vibroseg.engine.datafile import write_data_file
 from vibroseg.engine.restart import clear_checkpoints, last_checkpoint
 from vibroseg.engine.stability import limits as stability_limits
 from vibroseg.errors import ConfigError, EngineError, UnstableRunError
+from vibroseg.records import RunStatus
 from vibroseg.rundir import (
     PROGRESS_FILE,
     RunDir,
@@ -162,14 +158,14 @@ def run_scene(
         point is not None
         and old
         and old.get("run_id") == rid
-        and old.get("status") != STATUS_COMPLETE
+        and old.get("status") != RunStatus.COMPLETE
     ):
         return _resume(scene, Path(out).resolve(), eng, old, point, progress, checkpoint_every)
     run_dir = prepare_run_dir(out, overwrite=overwrite)
     schedule = Schedule.for_scene(scene)
     meta: dict[str, Any] = {
         "schema": RUN_SCHEMA,
-        "status": STATUS_RUNNING,
+        "status": RunStatus.RUNNING,
         "reason": None,
         "run_id": rid,
         "lineage": lineage(scene, info, engine),
@@ -216,7 +212,7 @@ def _resume(scene, run_dir, eng, meta, point, progress, checkpoint_every) -> Run
     """Continue the cut-off run in ``run_dir`` from its checkpoint ``point``."""
     meta = dict(meta)
     meta.setdefault("resumed", []).append({"step": point.step, "at": _now()})
-    meta.update(status=STATUS_RUNNING, reason=None, host=socket.gethostname(), pid=os.getpid())
+    meta.update(status=RunStatus.RUNNING, reason=None, host=socket.gethostname(), pid=os.getpid())
     atomic_write_json(run_dir / META_FILE, meta)
     rec = SampleRecorder.from_arrays(point.samples, periodic_width=scene.periodic_width)
     result = EngineResult(recorder=rec)
@@ -237,24 +233,24 @@ def _resume(scene, run_dir, eng, meta, point, progress, checkpoint_every) -> Run
 
 def _integrate(scene, run_dir, eng, engine, meta, result, progress, probe, **engine_kw) -> None:
     """Run the engine and record the outcome (meta.json last, whatever happens)."""
-    status, reason = STATUS_FAILED, None
+    status, reason = RunStatus.FAILED, None
     try:
         eng.run(scene, run_dir, result, progress=progress, **engine_kw)
         if probe and is_forced(scene):
             meta["timestep_probe"] = probe_forced_timestep_run(scene, engine, result.recorder)
-        status = STATUS_COMPLETE
+        status = RunStatus.COMPLETE
     except UnstableRunError as exc:
-        status, reason = STATUS_UNSTABLE, str(exc)
+        status, reason = RunStatus.UNSTABLE, str(exc)
         meta["instability"] = {"reason": exc.reason, "detail": exc.detail, "time": exc.time}
         raise
     except EngineError as exc:
-        status, reason = STATUS_FAILED, str(exc).splitlines()[0]
+        status, reason = RunStatus.FAILED, str(exc).splitlines()[0]
         raise
     except KeyboardInterrupt:
-        status, reason = STATUS_INTERRUPTED, "interrupted (SIGINT or SIGTERM)"
+        status, reason = RunStatus.INTERRUPTED, "interrupted (SIGINT or SIGTERM)"
         raise
     except Exception as exc:
-        status, reason = STATUS_FAILED, f"{type(exc).__name__}: {exc}"
+        status, reason = RunStatus.FAILED, f"{type(exc).__name__}: {exc}"
         raise
     finally:
         _finish(scene, run_dir, meta, result, status, reason)
@@ -358,7 +354,7 @@ def _finish(
                 "production_steps": result.stop["stop_step"],
                 "n_samples": len(rec),
             }
-    if status == STATUS_COMPLETE:
+    if status == RunStatus.COMPLETE:
         rows = rec.write(run_dir)
         meta["rise"] = rise_record(scene, rows)
     elif len(rec):
@@ -367,7 +363,7 @@ def _finish(
         )
     atomic_write_json(run_dir / META_FILE, meta)
     (run_dir / PROGRESS_FILE).unlink(missing_ok=True)  # not running any more
-    if status == STATUS_COMPLETE:
+    if status == RunStatus.COMPLETE:
         clear_checkpoints(run_dir)
 
 

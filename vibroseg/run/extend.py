@@ -144,7 +144,7 @@ def _options(rd: RunDir, analysis: AnalysisOptions | dict[str, Any] | None) -> A
     if isinstance(analysis, AnalysisOptions):
         return analysis
     if analysis is None:
-        recorded = (RunDir.read_forces(rd.path) or {}).get("options")
+        recorded = f.options if (f := RunDir.read_forces(rd.path)) else None
         analysis = recorded if isinstance(recorded, dict) else {}
     opts = {k: tuple(v) if isinstance(v, list) else v for k, v in analysis.items()}
     try:

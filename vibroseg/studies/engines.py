@@ -19,6 +19,7 @@ from vibroseg.analysis import analyze
 from vibroseg.constants import ENGINES
 from vibroseg.errors import EngineError, UnstableRunError, VibrosegError
 from vibroseg.progress import campaign_bar
+from vibroseg.records import RunStatus
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
@@ -66,9 +67,7 @@ def _run_values(run_dir: Path) -> dict[str, Any]:
     }
     try:
         forces = analyze(run).forces
-        out.update(
-            dpdy=forces.get("dpdy"), alpha=forces.get("alpha"), analysis_status=forces.get("status")
-        )
+        out.update(dpdy=forces.gradient.dpdy, alpha=forces.alpha, analysis_status=forces.status)
     except VibrosegError as exc:
         out["analysis_status"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
     return out
@@ -108,7 +107,7 @@ def run_pairs(
                     run_scene(scene, where, engine=engine, progress=False, overwrite=True)
                 row.update(_run_values(where))
             except (UnstableRunError, EngineError) as exc:
-                row.update(status="failed", reason=str(exc).splitlines()[0])
+                row.update(status=RunStatus.FAILED, reason=str(exc).splitlines()[0])
             rows.append(row)
             bar.update(1)
     return pd.DataFrame(rows)

@@ -33,8 +33,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from vibroseg.constants import GRAVITY, STATUS_COMPLETE, STATUS_UNSTABLE
+from vibroseg.constants import GRAVITY
 from vibroseg.errors import ConfigError, UnstableRunError
+from vibroseg.records import RunStatus
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 from vibroseg.scene.io import load_toml
@@ -370,15 +371,15 @@ def run_cell(
             overwrite=True,
             extra_meta={"stability_cell": {"dt_over_tc": ratio, "stiffness_scale": scale}},
         )
-        cell.status = STATUS_COMPLETE
+        cell.status = RunStatus.COMPLETE
     except UnstableRunError as exc:
-        cell.status, cell.reason = STATUS_UNSTABLE, exc.reason
+        cell.status, cell.reason = RunStatus.UNSTABLE, exc.reason
         cell.fail_time = float("nan") if exc.time is None else exc.time
     meta = RunDir(out, require_complete=False).meta
     cell.wall_time_s = time.perf_counter() - start
     cell.steps_per_s = float(meta.get("steps_per_s") or float("nan"))
     cell.detector_max_overlap = float(meta.get("max_overlap_fraction") or float("nan"))
-    if cell.status == STATUS_COMPLETE:
+    if cell.status == RunStatus.COMPLETE:
         check = independent_check(scene, out, ke_reference)
         for k in ("overlap_from_positions", "ke_max_factor", "ke_vs_finest", "ke_mean", "com_ok"):
             setattr(cell, k, check[k])
@@ -455,8 +456,8 @@ def summarize(cells: list[Cell]) -> dict[str, Any]:
             first_bad[f"{bed} scale {scale:g}"] = min(unstable, default=None)
     return {
         "n_cells": len(cells),
-        "n_complete": sum(c.status == STATUS_COMPLETE for c in cells),
-        "n_caught": sum(c.status != STATUS_COMPLETE for c in cells),
+        "n_complete": sum(c.status == RunStatus.COMPLETE for c in cells),
+        "n_caught": sum(c.status != RunStatus.COMPLETE for c in cells),
         "detector_misses": [brief(c) for c in cells if c.detector_miss],
         "admitted_unstable": [brief(c) for c in admitted if c.verdict in ("caught", INSANE)],
         "admitted_inaccurate": [brief(c) for c in admitted if c.verdict == INACCURATE],

@@ -37,6 +37,7 @@ from vibroseg.analysis.estimates import rise_of
 from vibroseg.campaign import Campaign, CampaignSpec
 from vibroseg.campaign.executor import sweep
 from vibroseg.errors import ConfigError, VibrosegError
+from vibroseg.records import RunStatus
 from vibroseg.rundir import RunDir
 from vibroseg.scene.io import load_toml
 from vibroseg.scene.model import Scene
@@ -234,7 +235,7 @@ def compare(rows: list[dict[str, Any]], spec: TradeoffSpec) -> list[dict[str, An
             mine = pick(s.name if s.kind in ("reference", "scene", "analysis") else REFERENCE, k)
             if s.kind == "seeds":
                 mine = sorted(mine, key=lambda r: r["seed"])[: s.n_seeds]
-            n_failed = sum(r.get("status") != "complete" for r in mine)
+            n_failed = sum(r.get("status") != RunStatus.COMPLETE for r in mine)
             n_used = s.n_seeds or len(spec.seeds)  # the cost of an estimate from n_used seeds
             cost = _nanmean([r["cost_per_sim_s"] for r in mine]) * n_used
             ref_cost = _nanmean([r["cost_per_sim_s"] for r in ref]) * len(spec.seeds)
@@ -414,13 +415,13 @@ def collect(spec: TradeoffSpec, out: str | Path) -> list[dict[str, Any]]:
             path = camp.run_path(entry["dir"])
             if entry["k"] not in spec.k or entry["seed"] not in spec.seeds:
                 continue
-            meta = RunDir.read_meta(path) or {"status": "missing"}
+            meta = RunDir.read_meta(path) or {"status": RunStatus.MISSING}
             forces_dir = path if s.kind != "analysis" else out / SETTINGS_DIR / s.name / path.name
-            forces = RunDir.read_forces(forces_dir) or {}
+            forces = RunDir.read_forces(forces_dir)
             sim = _simulated_time(meta)
             rise = meta.get("rise") or {}
             if s.kind == "analysis" and T_MAX in s.analysis:  # the copy's meta has the base's
-                rise = rise_of(RunDir(forces_dir), True) if forces else {}
+                rise = rise_of(RunDir(forces_dir), True) if forces is not None else {}
             wall, cpu = meta.get("wall_time_s"), meta.get("cpu_time_s")
             spent = cpu or wall
             per_sim = spent / sim if spent and sim else None
@@ -434,9 +435,11 @@ def collect(spec: TradeoffSpec, out: str | Path) -> list[dict[str, Any]]:
                 "max_overlap": meta.get("max_overlap_fraction"),
                 "cost_per_sim_s": per_sim,
                 "cost_s": per_sim * run_sim if per_sim and run_sim else None,
-                "U": forces.get("U", rise.get("speed")), "h_end": rise.get("h_end"),
-                "dpdy": forces.get("dpdy"), "alpha": forces.get("alpha"),
-                "alpha_status": forces.get("status"), **ts.run_forces(forces, spec.lam),
+                "U": forces.rise.U if forces else rise.get("speed"), "h_end": rise.get("h_end"),
+                "dpdy": forces.gradient.dpdy if forces else None,
+                "alpha": forces.alpha if forces else None,
+                "alpha_status": forces.status if forces else None,
+                **ts.run_forces(forces, spec.lam),
             })  # fmt: skip
     return rows
 

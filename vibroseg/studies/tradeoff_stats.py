@@ -26,23 +26,26 @@ from typing import Any
 import numpy as np
 
 from vibroseg.fitting.alpha import alpha_per_k
+from vibroseg.records import Forces
 from vibroseg.stats import diff_ci, mean_ci, ratio_of_independent_means_ci
 
 #: Per-run columns derived from forces.json (runs.csv).
 FORCE_COLUMNS = ("W", "F_p", "F_d0", "G", "net", "alpha_run")
 
 
-def run_forces(forces: dict[str, Any], lam: float | None) -> dict[str, float | None]:
-    """Per run, from its forces.json: ``W`` = m g [N/m], ``F_p``, ``F_d0`` =
-    |F_d(lambda = 0)| (F_d is proportional to 10^lambda), ``G`` = m g as a magnitude,
-    ``net`` = F_p - 10^lam F_d0 and the run's own ``alpha_run`` = W / net (None when
-    net <= 0, or without ``lam``). None where forces.json lacks the value."""
+def run_forces(forces: Forces | None, lam: float | None) -> dict[str, float | None]:
+    """Per run, from its analysis record (None: not analysed): ``W`` = m g [N/m],
+    ``F_p``, ``F_d0`` = |F_d(lambda = 0)| (F_d is proportional to 10^lambda), ``G`` =
+    m g as a magnitude, ``net`` = F_p - 10^lam F_d0 and the run's own ``alpha_run`` =
+    W / net (None when net <= 0, or without ``lam``). None where the record has no value."""
 
-    def num(key: str) -> float | None:
-        v = forces.get(key)
+    def num(v: float | None) -> float | None:
         return float(v) if isinstance(v, int | float) and math.isfinite(v) else None
 
-    g, fp, fd, lam0 = num("G"), num("F_p"), num("F_d"), num("lambda")
+    t = forces.forces if forces is not None else None
+    g, fp, fd, lam0 = (
+        (num(t.G), num(t.F_p), num(t.F_d), num(t.lam)) if t else (None, None, None, None)
+    )
     w = abs(g) if g is not None else None
     fd0 = abs(fd) * 10.0 ** (-lam0) if fd is not None and lam0 is not None else None
     net = fp - 10.0**lam * fd0 if None not in (fp, fd0, lam) else None

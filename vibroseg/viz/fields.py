@@ -138,7 +138,7 @@ def fields_run(
     rd = open_run(run)
     path = check_out(rd.path / FIELDS_FIGURE if out is None else out, (".png",))
     f = compute_fields(rd, cell=cell, window=window)
-    meta = f"window {f.window.to_dict()}; cell {f.map.grid.h:g} m; see docs/visualisation.md"
+    meta = f"window {f.window.to_json()}; cell {f.map.grid.h:g} m; see docs/visualisation.md"
     buf = io.BytesIO()
     np.savez(buf, **f.map.arrays(), window=np.array([f.map.t_start, f.map.t_end]))
     npz, csv = path.with_suffix(".npz"), path.with_suffix(".csv")

@@ -93,7 +93,7 @@ def save_profile(analysis: Any, out: str | Path | None = None) -> Path:
     """profile.png of an analysed run (a :class:`vibroseg.analysis.core.Analysis`) into
     ``out`` (default: its run directory), atomically; return its path."""
     out = Path(out) if out is not None else analysis.run.path
-    forces = analysis.forces
+    forces = analysis.forces.to_json()
     title = f"{analysis.run.path.name}: k = {forces.get('k')}, {forces['streaming_mean']} streaming"
     return save(profile_figure(analysis.profile, forces, title=title), out / PROFILE_FIGURE)
 
