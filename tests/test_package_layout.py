@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from vibroseg.records import AlphaStatus, FitStatus, RiseStatus, RunState, RunStatus
+
 PACKAGE = Path(__file__).resolve().parents[1] / "vibroseg"
 MAX_LINES = 500
 #: a command-line flag: two dashes and a letter, not part of a longer dash run
@@ -251,3 +253,91 @@ def test_nothing_names_a_path_outside_the_package() -> None:
         and re.search(r"\.\./shared|(?<![\w-])shared/", path.read_text(errors="replace"))
     ]
     assert not found, f"files naming ../shared or shared/: {found}"
+
+
+#: Every status value the package writes (vibroseg.records): run, rise, alpha and fit
+#: statuses and the sweep's run states.
+STATUS_VALUES = frozenset(
+    m.value for kind in (RunStatus, RiseStatus, AlphaStatus, RunState, FitStatus) for m in kind
+)
+#: A name that holds a status: ``status``, ``rise_status``, ``state``, ``STATUSES``...
+STATUS_NAME = re.compile(r"(status|state)(es|s)?$", re.IGNORECASE)
+
+
+def _name_of(node: ast.AST) -> str:
+    """The name a target or key stands for: ``x``, ``obj.x``, ``row["x"]`` -> ``x``."""
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        return node.attr
+    if isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant):
+        return str(node.slice.value)
+    if isinstance(node, ast.Constant) and isinstance(node.value, str):
+        return node.value
+    return ""
+
+
+def _status_literals(tree: ast.Module) -> list[ast.Constant]:
+    """String constants holding a status value where a status is meant: compared (alone
+    or in a tuple, list or set), passed as ``status=`` or ``*_state=``, stored under or
+    assigned to a status name, or returned by a function named for a status or state.
+    Other strings that happen to spell a status word (a command ``run``, a column header
+    ``complete``, a dict key ``running``) are not statuses."""
+    found: list[ast.Constant] = []
+
+    def take(node: ast.AST | None) -> None:
+        items = node.elts if isinstance(node, ast.Tuple | ast.List | ast.Set) else [node]
+        for item in items:
+            if isinstance(item, ast.IfExp):
+                take(item.body)
+                take(item.orelse)
+            elif isinstance(item, ast.Constant) and item.value in STATUS_VALUES:
+                found.append(item)
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            for operand in (node.left, *node.comparators):
+                take(operand)
+        elif isinstance(node, ast.keyword) and node.arg and STATUS_NAME.search(node.arg):
+            take(node.value)
+        elif isinstance(node, ast.Dict):
+            for key, value in zip(node.keys, node.values, strict=True):
+                if key is not None and STATUS_NAME.search(_name_of(key)):
+                    take(value)
+        elif isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(STATUS_NAME.search(_name_of(t)) for t in targets):
+                take(node.value)
+        elif isinstance(node, ast.FunctionDef) and STATUS_NAME.search(node.name):
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.Return):
+                    take(sub.value)
+    return found
+
+
+def test_the_status_check_finds_a_literal() -> None:
+    source = (
+        'if rise["status"] == "rose": pass\n'
+        'row.update(alpha_status="not_analysed")\n'
+        'meta = {"status": "missing"}\n'
+        'LISTED_STATUSES = ("complete", "failed")\n'
+        'def run_state(p):\n    return "done" if p else "run"\n'
+        'x = s in ("rose", "rise_not_significant")\n'
+        # not statuses: a command name, a header, a dict key, a reason
+        'COMMANDS = {"run": 1}\nheader = ["runs", "complete"]\nout = {"reason": "interrupted"}\n'
+    )
+    got = sorted(c.value for c in _status_literals(ast.parse(source)))
+    assert got == sorted(["rose", "not_analysed", "missing", "complete", "failed", "done",
+                          "run", "rose", "rise_not_significant"])  # fmt: skip
+
+
+def test_statuses_only_in_records() -> None:
+    """Every status is the member of its enum (vibroseg.records), never a literal
+    string elsewhere in the package."""
+    found = [
+        f"{_relative(path)}:{node.lineno}: {node.value!r}"
+        for module, path in MODULES.items()
+        if not module.startswith("vibroseg.records")
+        for node in _status_literals(_tree(path))
+    ]
+    assert not found, "status literals outside vibroseg/records/:\n" + "\n".join(found)

@@ -133,7 +133,9 @@ def write_report(directory: str | Path) -> Path:
                 ", ".join(sorted(set(c["alpha_status"].dropna()))),
             ]
         )
-    header = [*keys, "runs", "complete", "rose", "mean U [m/s]", LAMBDA_HEADER, "α status"]
+    # the columns count the runs of each status: named by the status itself
+    counted = [str(RunStatus.COMPLETE), str(RiseStatus.ROSE)]
+    header = [*keys, "runs", *counted, "mean U [m/s]", LAMBDA_HEADER, "α status"]
     lines += _table(rows, header)
     lines += [
         "",

@@ -269,6 +269,12 @@ class Gradient(Record):
     engine_average: dict[str, Any] | None = of(optional_mapping)
     reference_run: str | None = of(text)
 
+    def __post_init__(self) -> None:
+        # held as JSON holds it (lists, not tuples), so that a record and its
+        # from_json(to_json()) are equal
+        if self.engine_average is not None:
+            object.__setattr__(self, "engine_average", plain(self.engine_average))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ForceTerms(Record):
@@ -361,6 +367,11 @@ class Forces:
     conventions: dict[str, str]
     options: dict[str, Any]
     schema: int = FORCES_SCHEMA
+
+    def __post_init__(self) -> None:
+        # held as JSON holds them (lists, not tuples; plain strings)
+        object.__setattr__(self, "options", plain(self.options))
+        object.__setattr__(self, "conventions", dict(self.conventions))
 
     @property
     def status(self) -> AlphaStatus:
