@@ -164,9 +164,15 @@ class DaskExecutor:
                 out = fut.result()
             except KilledWorker as exc:
                 why = str(exc).split(". ")[0]  # "... on N different workers, but all ... died"
-                out = {"status": RunStatus.FAILED, "reason": f"{REASON_WORKER_DIED}: KilledWorker: {why}"}
+                out = {
+                    "status": RunStatus.FAILED,
+                    "reason": f"{REASON_WORKER_DIED}: KilledWorker: {why}",
+                }
             except Exception as exc:  # noqa: BLE001 - one task's error fails that run only
-                out = {"status": RunStatus.FAILED, "reason": f"worker error: {type(exc).__name__}: {exc}"}
+                out = {
+                    "status": RunStatus.FAILED,
+                    "reason": f"worker error: {type(exc).__name__}: {exc}",
+                }
             yield futures[fut], out
 
     def cancel(self) -> None:

@@ -42,7 +42,9 @@ def plan_states(
     sources: dict[str, str] = {}
     if engine not in RESTARTABLE_ENGINES:
         return {r: RunState.RUN if s == RunState.RESUME else s for r, s in states.items()}, sources
-    missing = [t for t in tasks if states[t.run_id] == RunState.RUN and not camp.run_path(t).exists()]
+    missing = [
+        t for t in tasks if states[t.run_id] == RunState.RUN and not camp.run_path(t).exists()
+    ]
     if not missing:
         return states, sources
     info = camp.record.get("engine") or {}

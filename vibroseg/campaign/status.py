@@ -57,7 +57,9 @@ def campaign_status(path: str | Path) -> dict[str, Any]:
         runs.append(_run(camp, entry))
     counts = Counter(r["status"] for r in runs)
     reasons = Counter(
-        f"{r['status']}: {r['reason']}" for r in runs if r["reason"] and r["status"] != RunStatus.COMPLETE
+        f"{r['status']}: {r['reason']}"
+        for r in runs
+        if r["reason"] and r["status"] != RunStatus.COMPLETE
     )
     done = [r for r in runs if r["status"] == RunStatus.COMPLETE and _finite(r["steps_per_s"])]
     mean_speed = sum(r["steps_per_s"] for r in done) / len(done) if done else None
@@ -66,7 +68,9 @@ def campaign_status(path: str | Path) -> dict[str, Any]:
     queued_steps = sum(
         r["total_steps"]
         for r in runs
-        if r["status"] != RunStatus.COMPLETE and r not in running and r["status"] != RunStatus.UNSTABLE
+        if r["status"] != RunStatus.COMPLETE
+        and r not in running
+        and r["status"] != RunStatus.UNSTABLE
     )
     parallel = max(1, len(running))
     eta = None

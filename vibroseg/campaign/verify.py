@@ -159,7 +159,9 @@ def verify_groups(camp: Campaign, ks: tuple[float, ...] | None, **options: Any) 
     camp.write_text(VERIFY_CSV, buf.getvalue())
     camp.write_text(VERIFY_MD, "\n".join(sections))
     status = FitStatus.OK if FitStatus.OK in statuses else FitStatus.NO_FIT
-    reason = None if status == FitStatus.OK else "no group has an alpha fit (fit the campaign first)"
+    reason = (
+        None if status == FitStatus.OK else "no group has an alpha fit (fit the campaign first)"
+    )
     return {"table": table, "status": status, "reason": reason, "sweep": result}
 
 
