@@ -127,9 +127,10 @@ def test_a_sweep_on_dask_workers_gives_exactly_the_local_results(tmp_path, dask_
         fa = RunDir.read_forces(tmp_path / "local" / d)
         fb = RunDir.read_forces(tmp_path / "dask" / d)
         # identical but for the run directory's own path, which forces.json names
-        ta = json.dumps(fa, sort_keys=True).replace(str(tmp_path / "local"), "CAMPAIGN")
-        tb = json.dumps(fb, sort_keys=True).replace(str(tmp_path / "dask"), "CAMPAIGN")
-        assert fa is not None and ta == tb
+        assert fa is not None and fb is not None
+        ta = json.dumps(fa.to_json(), sort_keys=True).replace(str(tmp_path / "local"), "CAMPAIGN")
+        tb = json.dumps(fb.to_json(), sort_keys=True).replace(str(tmp_path / "dask"), "CAMPAIGN")
+        assert ta == tb
         # the samples too, bit for bit
         sa = RunDir(tmp_path / "local" / d).samples
         sb = RunDir(tmp_path / "dask" / d).samples

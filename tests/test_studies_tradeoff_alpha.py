@@ -12,6 +12,7 @@ import pytest
 
 from vibroseg.campaign import packaged as campaigns
 from vibroseg.errors import ConfigError
+from vibroseg.records import Forces
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
@@ -25,6 +26,8 @@ from vibroseg.studies.tradeoff import (
     recommend,
 )
 from vibroseg.studies.tradeoff_stats import alpha_comparison, run_forces
+
+from _forces import forces_json
 
 W = 20.8  # m g of the k = 6 intruder [N/m]
 
@@ -66,14 +69,20 @@ def test_fieller_is_unbounded_when_the_denominator_is_not_away_from_zero() -> No
     assert math.isnan(ratio_of_independent_means_ci([1.0], [2.0, 3.0])[1][0])
 
 
+def _record(**values) -> Forces:
+    return Forces.from_json(forces_json(**values))
+
+
 def test_run_forces_rescales_the_drag_to_the_study_lambda() -> None:
-    forces = {"G": -W, "F_p": 40.0, "F_d": -30.0, "lambda": 0.18}
+    forces = _record(G=-W, F_p=40.0, F_d=-30.0, **{"lambda": 0.18})
     r = run_forces(forces, -0.346)
     assert r["W"] == W and r["F_d0"] == pytest.approx(30.0 * 10**-0.18)
     assert r["net"] == pytest.approx(40.0 - 30.0 * 10 ** (-0.346 - 0.18))
     assert r["alpha_run"] == pytest.approx(W / r["net"])
-    assert run_forces({"G": -W, "F_p": 1.0, "F_d": -30.0, "lambda": 0.18}, 0.0)["alpha_run"] is None
-    assert run_forces({"G": -W}, -0.346)["net"] is None  # no rise: no drag, no net force
+    low = _record(G=-W, F_p=1.0, F_d=-30.0, **{"lambda": 0.18})
+    assert run_forces(low, 0.0)["alpha_run"] is None
+    assert run_forces(_record(G=-W, F_d=None), -0.346)["net"] is None  # no drag, no net
+    assert run_forces(None, -0.346)["W"] is None  # not analysed
 
 
 def _rows(setting: str, net: np.ndarray) -> list[dict]:

@@ -130,7 +130,7 @@ def _run(camp: Campaign, entry: dict[str, Any]) -> dict[str, Any]:
         row["alive"] = pid_alive(row["host"], row["pid"])
         beat = RunDir.read_progress(path) or {}
         speed, step, total = beat.get("steps_per_s"), beat.get("step"), beat.get("total_steps")
-        if _finite(speed) and speed > 0 and step is not None and total:
+        if speed is not None and _finite(speed) and speed > 0 and step is not None and total:
             row.update(steps_per_s=speed, seconds_left=max(total - step, 0) / speed)
             row["total_steps"] = max(total - step, 0)
         if row["alive"] is False:

@@ -48,7 +48,7 @@ def run_forces(forces: Forces | None, lam: float | None) -> dict[str, float | No
     )
     w = abs(g) if g is not None else None
     fd0 = abs(fd) * 10.0 ** (-lam0) if fd is not None and lam0 is not None else None
-    net = fp - 10.0**lam * fd0 if None not in (fp, fd0, lam) else None
+    net = fp - 10.0**lam * fd0 if fp is not None and fd0 is not None and lam is not None else None
     alpha = w / net if w is not None and net is not None and net > 0 else None
     return {"W": w, "F_p": fp, "F_d0": fd0, "G": w, "net": net, "alpha_run": alpha}
 
