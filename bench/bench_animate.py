@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vibroseg.constants import RUN_SCHEMA, STATUS_COMPLETE
+from vibroseg.constants import RUN_SCHEMA
+from vibroseg.records import RunStatus
 from vibroseg.rundir import SampleRecorder
 from vibroseg.scene.model import Scene
 from vibroseg.storage import atomic_write_json
@@ -76,7 +77,7 @@ def synthetic_run(folder: Path, duration: float) -> Scene:
         folder / "meta.json",
         {
             "schema": RUN_SCHEMA,
-            "status": STATUS_COMPLETE,
+            "status": RunStatus.COMPLETE,
             "scene": scene.to_dict(),
             "engine": {"name": "synthetic"},
         },

@@ -173,7 +173,7 @@ def atom_centred(sub: dict, grid: SlabGrid) -> np.ndarray:
 def series(run: RunDir) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per-cycle dp/dy series over the force window: (cycles, slopes) of the snapshot P
     gradient (segment, atom-centred) and of the engine's (plain)."""
-    sc, s, f = run.scene, run.samples, run.forces
+    sc, s, f = run.scene, run.samples, run.forces.to_json()
     fw = f["force_window"]
     win = Window(fw["first"], fw["last"], fw["t_start"], fw["t_end"], fw["source"])
     cyc = cycle_of_samples(s["t"], sc.period, sc.numerics.samples_per_cycle)
@@ -236,7 +236,7 @@ def per_run_rows(root: Path) -> pd.DataFrame:
     rows = []
     for every in EVERY:
         for run in runs(root, every):
-            f, meta = run.forces, run.meta
+            f, meta = run.forces.to_json(), run.meta
             base = {
                 "every": every,
                 "seed": run.scene.numerics.seed,

@@ -66,7 +66,7 @@ def main(campaign: Path) -> None:
     rows = []
     per_run = []
     for label, opt in VARIANTS.items():
-        forces = [analyze(r, opt).forces for r in runs]
+        forces = [analyze(r, opt).forces.to_json() for r in runs]
         for r, f in zip(runs, forces, strict=True):
             per_run.append(
                 {"variant": label, "run": r.name, **{q: f.get(q) for q, _ in QUANTITIES}}

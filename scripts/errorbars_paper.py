@@ -92,8 +92,8 @@ def campaign_rows(root: Path) -> tuple[pd.DataFrame, float]:
     lam = json.loads((root / "alpha_fit.json").read_text())["lambda"]["value"]
     rows = []
     for r in complete_runs(root, SEEDS):
-        f = analyze(r).forces
-        pub = r.forces  # as published by the campaign
+        f = analyze(r).forces.to_json()
+        pub = r.forces.to_json()  # as published by the campaign
         fw = f["force_window"] or {}
         mb = f["momentum_balance"] or {}
         row = {
@@ -164,7 +164,7 @@ def ratios(df: pd.DataFrame, q: str, e: str, *, trend: bool = False) -> tuple[li
 def run_series(r: RunDir) -> dict:
     """Today's analysis of ``r`` and the per-cycle series of its force window."""
     a = analyze(r)
-    f = a.forces
+    f = a.forces.to_json()
     sc, s = r.scene, r.samples
     cycle = cycle_of_samples(s["t"], sc.period, sc.numerics.samples_per_cycle)
     bal = bz.balance_series(s, a.grid, f["g"], sc.damping.cundall)

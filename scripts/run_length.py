@@ -98,7 +98,7 @@ def full_row(run: RunDir, opt: AnalysisOptions, cache: Path | None) -> dict:
     hit = cache / f"{run.meta['run_id']}.json" if cache else None
     if hit is not None and hit.is_file():
         return json.loads(hit.read_text())
-    row = forces_row(analyze(run, opt).forces)
+    row = forces_row(analyze(run, opt).forces.to_json())
     if hit is not None:
         atomic_write_json(hit, row)
     return row
@@ -154,7 +154,7 @@ def one_run(path: str, cache: Path | None = None, cut_at: float | None = None) -
         return row
     with tempfile.TemporaryDirectory() as tmp:
         cut = cut_copy(run, stop.t, Path(tmp) / "run")
-        row.update({f"cut_{k}": v for k, v in forces_row(analyze(cut, opt).forces).items()})
+        row.update({f"cut_{k}": v for k, v in forces_row(analyze(cut, opt).forces.to_json()).items()})
     return row
 
 

@@ -32,6 +32,7 @@ from vibroseg.campaign import packaged as campaigns
 from vibroseg.campaign.fit import climbed
 from vibroseg.campaign.maps import map_name, write_map
 from vibroseg.constants import TRAJECTORY_FILE
+from vibroseg.records import RiseStatus, RunStatus
 from vibroseg.scene.initial import make_initial_state
 from vibroseg.scene.model import Scene
 from vibroseg.stats import diff_ci, mean_ci
@@ -74,7 +75,7 @@ def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> lis
     rows = []
     ended = df[~df["status"].isin(UNFINISHED)]  # a cut-off run is in "not run", not here
     for (k, v), g in ended.groupby(["k", axis]):
-        done = g[g["status"] == "complete"]
+        done = g[g["status"] == RunStatus.COMPLETE]
         h0, h1, u = _num(done, "h_start"), _num(done, "h_end"), _num(done, "U")
         d_large = float(k) * scene.particles.d_small
         rows.append(
@@ -83,7 +84,7 @@ def cells(df: pd.DataFrame, axis: str, metas: pd.DataFrame, scene: Scene) -> lis
                 "value": float(v),
                 "n_runs": len(g),
                 "n": len(done),
-                "rose": int((done["rise_status"] == "rose").sum()),
+                "rose_runs": int((done["rise_status"] == RiseStatus.ROSE).sum()),
                 "climbed_runs": int(climbed(done).sum()),
                 "climb": mean_ci(h1 - h0),
                 "climb_all": h1 - h0,
@@ -129,7 +130,7 @@ def sink_cells(cs: list[dict], camp: Campaign, df: pd.DataFrame, axis: str) -> N
     h_start is not where it sat in the bed."""
     scene = camp.scene
     d = scene.particles.d_small
-    done = df[df["status"] == "complete"]
+    done = df[df["status"] == RunStatus.COMPLETE]
     for c in cs:
         rows = done[(done["k"] == c["k"]) & (done[axis] == c["value"])]
         settled, end = [], []
@@ -162,7 +163,7 @@ def paper_check(ks: list[float], path: Path) -> list[dict[str, Any]]:
     df = pd.read_csv(path, dtype={"run_id": str, "dir": str})
     out = []
     for k in ks:
-        done = df[(df["k"] == k) & (df["status"] == "complete")]
+        done = df[(df["k"] == k) & (df["status"] == RunStatus.COMPLETE)]
         if done.empty:
             continue
         u = _num(done, "U")
@@ -187,7 +188,7 @@ def cells_table(cs: list[dict], d_small: float, axis: str, read=None) -> pd.Data
     rows = []
     for c in cs:
         row = {"k": c["k"], axis: c["value"], "n_runs": c["n_runs"], "n_complete": c["n"]}
-        row |= {"n_rose": c["rose"], "n_climbed_runs": c["climbed_runs"]}
+        row |= {"n_rose": c["rose_runs"], "n_climbed_runs": c["climbed_runs"]}
         keys = ("climb", "h_end", "h_start", "U", "above_rest")
         for key in keys + (("sink", "settled_rest") if "sink" in c else ()):
             mean, half, n = c[key]
@@ -235,7 +236,7 @@ def compare_reference(cs: list[dict], ref: Campaign, axis: str) -> list[dict]:
         g = df[(df["k"] == c["k"]) & (df[axis] == c["value"])]
         if g.empty:
             continue
-        done = g[g["status"] == "complete"]
+        done = g[g["status"] == RunStatus.COMPLETE]
         r_h1, r_h0 = _num(done, "h_end"), _num(done, "h_start")
         out.append(
             {

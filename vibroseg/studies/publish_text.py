@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+from vibroseg.records import RunStatus
 from vibroseg.studies.publish_findings import density_findings, gamma_findings, sink_findings
 from vibroseg.studies.publish_format import (
     by_reading,
@@ -21,7 +22,7 @@ def _setup(ctx: dict) -> list[str]:
     camp, df, name, axis = ctx["camp"], ctx["df"], ctx["name"], ctx["axis"]
     scene = camp.scene
     n, p, v, c = scene.numerics, scene.particles, scene.vibration, scene.contact
-    done = int((df["status"] == "complete").sum())
+    done = int((df["status"] == RunStatus.COMPLETE).sum())
     ended = int((~df["status"].isin(["complete", "missing", "running", "interrupted"])).sum())
     grid = ctx["grid"]
     ks = sorted({g[0] for g in grid})
@@ -123,7 +124,7 @@ def _table(ctx: dict) -> list[str]:
     ]
     for c in ctx["cells"]:
         lines.append(
-            f"| {c['k']:g} | {c['value']:g} | {c['n_runs']}: {c['n']} / {c['rose']} / "
+            f"| {c['k']:g} | {c['value']:g} | {c['n_runs']}: {c['n']} / {c['rose_runs']} / "
             f"{c['climbed_runs']} "
             f"| {ci_text(c['climb'])} | {ci_text(c['h_end'])} | {ci_text(c['above_rest'], '.2g')} "
             f"| {ci_text(c['U'])} ({c['U'][2]}) | {num(c['max_overlap'], '.3f')} "
