@@ -70,7 +70,8 @@ def vertical_force(samples: dict[str, NDArray], g: float) -> Array:
     s = contact_sample_index(samples["c_ptr"])
     ci, cj, fy = samples["c_i"], samples["c_j"], samples["c_f"][:, 1]
     pair = cj >= 0
-    flat = np.bincount(s * N + ci, weights=fy, minlength=S * N)
+    # numpy's stubs type bincount as intp; with weights it is float64
+    flat: Array = np.bincount(s * N + ci, weights=fy, minlength=S * N)  # type: ignore[assignment]
     flat -= np.bincount(s[pair] * N + cj[pair], weights=fy[pair], minlength=S * N)
     F = flat.reshape(S, N)
     F -= samples["mass"][None, :] * g
@@ -91,7 +92,8 @@ def floor_force(samples: dict[str, NDArray]) -> Array:
     """(S,) upward force of the floor on the bed per sample [N/m]."""
     s = contact_sample_index(samples["c_ptr"])
     floor = samples["c_j"] == WALL_FLOOR
-    return np.bincount(s[floor], weights=samples["c_f"][floor, 1], minlength=samples["t"].size)
+    # numpy's stubs type bincount as intp; with weights it is float64
+    return np.bincount(s[floor], weights=samples["c_f"][floor, 1], minlength=samples["t"].size)  # type: ignore[return-value]
 
 
 def above_sums(y: Array, weights: Array, grid: SlabGrid) -> Array:

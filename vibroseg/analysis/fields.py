@@ -106,7 +106,7 @@ class CellGrid:
 
     @property
     def x_edges(self) -> NDArray[np.float64]:
-        return self.hx * np.arange(self.nx + 1)
+        return self.hx * np.arange(self.nx + 1, dtype=np.float64)
 
     @property
     def y_edges(self) -> NDArray[np.float64]:
@@ -204,7 +204,8 @@ def field_map(samples: dict[str, NDArray], grid: CellGrid, use: NDArray[np.int64
     vx, vy = v[..., 0].ravel(), v[..., 1].ravel()
 
     def binned(w: NDArray) -> NDArray[np.float64]:
-        return np.bincount(cell, weights=w, minlength=C)[:C]
+        # numpy's stubs type bincount as intp; with weights it is float64
+        return np.bincount(cell, weights=w, minlength=C)[:C]  # type: ignore[return-value]
 
     mass, px, py = binned(mm), binned(mm * vx), binned(mm * vy)
     kin = np.stack([binned(mm * vx * vx), binned(mm * vy * vy), binned(mm * vx * vy)], axis=-1)

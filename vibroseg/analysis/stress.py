@@ -66,7 +66,8 @@ def _tensor(ax, ay, bx, by) -> NDArray[np.float64]:
 
 
 def _bin(flat: NDArray[np.int64], weights: NDArray[np.float64], size: int) -> NDArray[np.float64]:
-    return np.bincount(flat, weights=weights, minlength=size)[:size]
+    # numpy's stubs type bincount as intp; with weights it is float64
+    return np.bincount(flat, weights=weights, minlength=size)[:size]  # type: ignore[return-value]
 
 
 def contact_sample_index(c_ptr: NDArray[np.int64]) -> NDArray[np.int64]:

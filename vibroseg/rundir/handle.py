@@ -201,7 +201,9 @@ class RunDir:
         }
         arrays["c_ptr"] = s["c_ptr"][: n + 1]
         buf = io.BytesIO()
-        np.savez(buf, **arrays)
+        # allow_pickle is numpy's default, spelled out so that mypy does not match the
+        # ** arrays against that bool parameter
+        np.savez(buf, allow_pickle=True, **arrays)
         tr = self.trajectory
         tr = tr[tr["t"] <= t_max + 1e-9]
         meta = json.loads(json.dumps(self.meta))

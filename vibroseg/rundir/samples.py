@@ -188,7 +188,9 @@ class SampleRecorder:
         buf = io.BytesIO()
         # uncompressed: float64 positions and forces barely compress, and zlib cost
         # about 5 % of a run's wall time
-        np.savez(buf, **self.arrays())
+        # allow_pickle is numpy's default, spelled out so that mypy does not match the
+        # ** arrays against that bool parameter
+        np.savez(buf, allow_pickle=True, **self.arrays())
         atomic_write_bytes(run_dir / (SAMPLES_FILE + suffix), buf.getvalue())
         rows = self.trajectory_rows()
         atomic_write_text(run_dir / (TRAJECTORY_FILE + suffix), format_trajectory(rows))
