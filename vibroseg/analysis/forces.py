@@ -24,7 +24,7 @@ Conventions (docs/analysis.md, "Forces"):
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
@@ -156,7 +156,7 @@ def nu_max_near(
     return est
 
 
-def _finite(x: Any) -> bool:
+def _finite(x: Any) -> TypeGuard[float]:
     return x is not None and math.isfinite(x)
 
 
@@ -216,6 +216,7 @@ def buoyancy_and_alpha(
     # run's F_p - |F_d|), alpha of the run is not
     climbed = rise_status.climbed and _finite(U) and U > 0
     if climbed:
+        assert U is not None  # climbed: U is finite
         fr = float(froude_number(U, D, d, g))
         out["Fr"] = fr
         out["C_D"] = float(drag_coefficient(fr, lam, exponent))
@@ -269,6 +270,7 @@ def buoyancy_and_alpha(
             AlphaStatus.GRADIENT_NOT_SIGNIFICANT,
             "no pressure gradient could be fitted at the intruder",
         )
+    assert dpdy is not None  # F_p is finite, so dpdy is
     if _finite(dpdy_err) and abs(dpdy) < SIGNIFICANCE * dpdy_err:
         return done(
             AlphaStatus.GRADIENT_NOT_SIGNIFICANT,

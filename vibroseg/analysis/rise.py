@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import TypedDict
 
 import numpy as np
 
@@ -85,6 +86,24 @@ class Rise:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+class _NoSpeed(TypedDict):
+    """The fields of a :class:`Rise` without a rise window."""
+
+    speed: None
+    speed_err: None
+    window: None
+    min_climb: float
+
+
+class _Heights(TypedDict):
+    """The height fields of a :class:`Rise` once the start height is measured."""
+
+    h_start: float
+    h_end: float
+    h_max: float
+    startup_end: float
 
 
 def height_cycle_means(
@@ -185,7 +204,7 @@ def rise_speed(
         that ending a run early does not move its start height; None: of the cycles
         present.
     """
-    blank = dict(speed=None, speed_err=None, window=None, min_climb=min_climb)
+    blank = _NoSpeed(speed=None, speed_err=None, window=None, min_climb=min_climb)
     if y is None or not np.isfinite(y).all():
         return Rise(
             status=RiseStatus.NO_INTRUDER,
@@ -225,7 +244,7 @@ def rise_speed(
     n_end = max(1, int(round(END_FRACTION * n)))
     h1 = float(np.median(ym[-n_end:]))
     hmax = float(ym[skip:].max())
-    heights = dict(h_start=h0, h_end=h1, h_max=hmax, startup_end=float(tm[skip]))
+    heights = _Heights(h_start=h0, h_end=h1, h_max=hmax, startup_end=float(tm[skip]))
     if hmax - h0 < min_climb:
         return Rise(status=RiseStatus.DID_NOT_RISE, plateau_reached=None, **heights, **blank)
     tail_slope, tail_err = slope_with_error(tm[-n_end:], ym[-n_end:]) if n_end >= 3 else (0.0, 1.0)

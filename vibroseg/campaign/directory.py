@@ -168,7 +168,7 @@ class Campaign:
         """Write ``campaign.json`` (and ``runs/``), merging k into an existing record;
         a different scene (other than k and the seed) is refused."""
         path = self.path / self.CAMPAIGN_FILE
-        record = {
+        record: dict[str, Any] = {
             "schema": CAMPAIGN_SCHEMA,
             "spec": spec.to_dict(),
             "scene": scene.to_dict(),

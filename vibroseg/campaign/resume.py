@@ -38,7 +38,7 @@ def plan_states(
     ``extend``) by run id, and for ``extend`` the directory to extend. Runs of an
     engine that cannot restart (``capabilities.restartable``) are never resumed nor
     extended."""
-    states = {t.run_id: run_state(camp.run_path(t)) for t in tasks}
+    states: dict[str, str] = {t.run_id: run_state(camp.run_path(t)) for t in tasks}
     sources: dict[str, str] = {}
     if not get_engine(engine).capabilities.restartable:
         return {r: RunState.RUN if s == RunState.RESUME else s for r, s in states.items()}, sources

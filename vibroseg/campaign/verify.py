@@ -64,7 +64,7 @@ def verify_campaign(
     spec, scene = camp.spec, camp.scene
     table2 = paper.table2()
     ks = tuple(ks or spec.verify_k or tuple(table2["k"]))
-    spec = replace(spec, verify_k=ks, **({"workers": workers} if workers else {}))
+    spec = replace(spec, verify_k=ks, workers=workers) if workers else replace(spec, verify_k=ks)
     result = sweep(
         camp.path, spec, scene, ks=ks, role=ROLE_VERIFY, analyze=analyze, progress=progress
     )

@@ -128,7 +128,7 @@ def decide(
     r = rise_speed(
         t, y, period, min_climb=min_climb, bed_com=bed_com, planned_cycles=planned_cycles
     )
-    window = tuple(r.window) if r.window is not None else None
+    window = r.window  # a tuple (rise_speed builds it) or None
     if r.status == RiseStatus.DID_NOT_RISE:
         return StopCheck(now, now >= NO_RISE_TIME - 1e-9, "no_rise", r.status, None, None)
     if r.status not in CLIMBED or window is None:

@@ -228,7 +228,7 @@ def compare(rows: list[dict[str, Any]], spec: TradeoffSpec) -> list[dict[str, An
     def pick(setting: str, k: float) -> list[dict[str, Any]]:
         return [r for r in rows if r["setting"] == setting and r["k"] == k]
 
-    out = []
+    out: list[dict[str, Any]] = []
     for s in spec.settings:
         for k in spec.k:
             ref = pick(REFERENCE, k)
@@ -380,7 +380,9 @@ def _runs_of(out: Path, setting: str) -> list[tuple[dict[str, Any], Path]]:
 def _reanalyse(out: Path, setting: Setting) -> None:
     """Analyse the base setting's runs with the setting's options into
     ``out/settings/<name>/<run>/`` (truncated copies there first with ``t_max``)."""
-    opts = {k: tuple(v) if isinstance(v, list) else v for k, v in setting.analysis.items()}
+    opts: dict[str, Any] = {
+        k: tuple(v) if isinstance(v, list) else v for k, v in setting.analysis.items()
+    }
     t_max = opts.pop(T_MAX, None)
     options = AnalysisOptions(**opts)
     for _entry, path in _runs_of(out, setting.base):
