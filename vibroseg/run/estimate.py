@@ -1,4 +1,4 @@
-"""How long a run or a campaign will take, before it starts.
+"""How long a run will take, before it starts.
 
 The estimate divides the steps to integrate by the engine speed measured by
 ``bench/bench_engine.py``. Cost grows linearly with the particle count
