@@ -18,17 +18,15 @@ from vibroseg.errors import ConfigError, RunIncompleteError, UnstableRunError
 from vibroseg.run.execute import run_scene
 from vibroseg.rundir import RunDir
 from vibroseg.scene.model import Scene
-from vibroseg.studies.stability_map import (
+from vibroseg.studies.stability_checks import (
     BEYOND_VERLET,
     RESOLVED,
     SANE,
     UNDER_RESOLVED,
-    BedSpec,
-    load_stability_campaign,
     predicted_regime,
-    run_cell,
     two_body_restitution,
 )
+from vibroseg.studies.stability_map import BedSpec, load_stability_campaign, run_cell
 
 pytestmark = pytest.mark.engine
 
