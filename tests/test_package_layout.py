@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ast
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -229,16 +230,23 @@ def _string_constants(tree: ast.Module) -> list[ast.Constant]:
     ]
 
 
+def _literals_outside(home: str, find: Callable[[ast.Module], list[ast.Constant]]) -> list[str]:
+    """``file:line: 'literal'`` for every string constant ``find`` picks out of a module
+    that is not under the package ``home`` (a dotted prefix)."""
+    return [
+        f"{_relative(path)}:{node.lineno}: {node.value!r}"
+        for module, path in MODULES.items()
+        if not module.startswith(home)
+        for node in find(_tree(path))
+    ]
+
+
 def test_flags_only_in_the_cli() -> None:
     """Library messages name Python parameters; the CLI names the flags (its FLAGS
     table). Single-dash engine arguments such as LAMMPS' ``-screen`` are not flags."""
-    found = [
-        f"{_relative(path)}:{node.lineno}: {node.value!r}"
-        for module, path in MODULES.items()
-        if not module.startswith("vibroseg.cli")
-        for node in _string_constants(_tree(path))
-        if FLAG.search(node.value)
-    ]
+    found = _literals_outside(
+        "vibroseg.cli", lambda tree: [n for n in _string_constants(tree) if FLAG.search(n.value)]
+    )
     assert not found, "command-line flags outside vibroseg/cli/:\n" + "\n".join(found)
 
 
@@ -305,12 +313,7 @@ def test_engine_names_only_in_the_engine_package() -> None:
     """Outside vibroseg/engine/ an engine is known by what it can do (its
     ``capabilities``) and named only through the registry (``engine_names``,
     ``DEFAULT_ENGINE``, ``Engine.name``, ``Engine.title``): no string spells one."""
-    found = [
-        f"{_relative(path)}:{node.lineno}: {node.value!r}"
-        for module, path in MODULES.items()
-        if not module.startswith("vibroseg.engine")
-        for node in _engine_names_in(_tree(path))
-    ]
+    found = _literals_outside("vibroseg.engine", _engine_names_in)
     assert not found, "engine names outside vibroseg/engine/:\n" + "\n".join(found)
 
 
@@ -393,10 +396,5 @@ def test_the_status_check_finds_a_literal() -> None:
 def test_statuses_only_in_records() -> None:
     """Every status is the member of its enum (vibroseg.records), never a literal
     string elsewhere in the package."""
-    found = [
-        f"{_relative(path)}:{node.lineno}: {node.value!r}"
-        for module, path in MODULES.items()
-        if not module.startswith("vibroseg.records")
-        for node in _status_literals(_tree(path))
-    ]
+    found = _literals_outside("vibroseg.records", _status_literals)
     assert not found, "status literals outside vibroseg/records/:\n" + "\n".join(found)
